@@ -1,0 +1,50 @@
+"""Fixtures for tests that run real rclpy nodes in separate processes (real DDS, no mocks).
+
+Each test gets its own ROS_DOMAIN_ID so that parallel or leftover processes cannot cross-talk,
+and discovery is kept on this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST).
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent.parent
+
+pytest.importorskip("rclpy", reason="rclpy (ROS 2 Kilted wheels) is installed by `make setup`")
+
+
+@pytest.fixture
+def ros_env(worker_domain_id):
+    """Environment for a child process: isolated ROS domain, localhost discovery."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(worker_domain_id)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["RMW_IMPLEMENTATION"] = "rmw_fastrtps_cpp"
+    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+_domain_counter = iter(range(0, 10_000))
+
+
+@pytest.fixture
+def worker_domain_id():
+    """A ROS domain id (1..100) unique within this test session."""
+    return 1 + (os.getpid() * 7 + next(_domain_counter)) % 100
+
+
+def spawn(script: str, *args: str, env: dict) -> subprocess.Popen:
+    """Start ``tests/ros/scripts/<script>`` with the venv's interpreter in its own process."""
+    return subprocess.Popen(
+        [sys.executable, str(HERE / "scripts" / script), *args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
