@@ -1,0 +1,112 @@
+"""``hoist-estimator calibrate``: correction factors and friction factors from a lift bag."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+NAME = "calibrate"
+HELP = "load-correction factors C_f and sheave friction factors from crane operations in a bag"
+DESCRIPTION = """\
+Find the crane operations in a bag (the sign of the winch speeds in /crane/<c>/state), measure
+the step each load pin shows across each operation in the free-hanging phase, and report the
+correction factors C_f = Load / (Load + dLoad) (thesis eq. 3.3) per crane, sensor and
+direction, as in the thesis's Tables 3.2-3.3. Then replay the operations through the reeving
+model and fit the sheave friction factors (mu_kin, with mu_stat / mu_kin kept at the
+config's ratio) that reproduce the measured steps.
+
+Only what a vessel records is used (never /truth topics).
+
+examples:
+  hoist-estimator calibrate lift.mcap
+  hoist-estimator calibrate lift_bag/ --crane ps --json
+  hoist-estimator calibrate lift_bag/ --no-fit          # correction factors only (fast)
+
+JSON: {"bag", "cranes": {<crane>: {"operations": [{kind, t_start_s, t_end_s, payout_m}],
+"correction_factors": [{sensor_id, direction, C_f, std, count, step_percent}],
+"suspended_weight_t" (block + load, from the pins before the first operation), "hook_load_t",
+"mu_kin", "mu_stat", "rms_step_misfit_percent"}}}
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("bag", metavar="BAG", help="rosbag2 folder, .mcap or .db3 file")
+    p.add_argument("--config", default=None, metavar="YAML",
+                   help="configuration file (default: config/thialf_dual_4x20.yaml)")
+    p.add_argument("--crane", action="append", default=None, metavar="NAME",
+                   help="calibrate only this crane (repeatable; default: every crane in the bag)")
+    p.add_argument("--no-fit", action="store_true",
+                   help="skip the friction fit (correction factors only)")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from hoist_estimator.errors import InputError
+    from hoist_estimator.estimation.friction_fit import calibrate_crane
+    from hoist_estimator.io.config import load_config
+    from hoist_estimator.io.recording_bag import read_recording
+
+    cfg = load_config(args.config)
+    rec = read_recording(args.bag)
+    cranes = args.crane or [c for c in rec.cranes if c in cfg.cranes]
+    unknown = [c for c in cranes if c not in cfg.cranes]
+    if unknown:
+        raise InputError(f"crane {unknown[0]!r} is not in the config "
+                         f"(it has {', '.join(cfg.cranes)})")
+    if not cranes:
+        raise InputError(f"{args.bag}: no crane of the config in the bag "
+                         f"(bag: {', '.join(rec.cranes) or 'none'})")
+    tty = sys.stderr.isatty()
+
+    def progress(line: str) -> None:
+        if tty:
+            print(f"\r  fitting {line}   ", end="", file=sys.stderr, flush=True)
+
+    out = {"bag": str(args.bag), "cranes": {}}
+    for crane in cranes:
+        cal = calibrate_crane(cfg, rec, crane, fit=not args.no_fit, progress=progress)
+        if tty:
+            print(file=sys.stderr)
+        out["cranes"][crane] = {
+            "operations": [{"kind": op.kind, "t_start_s": op.t_start_s, "t_end_s": op.t_end_s,
+                            "payout_m": op.payout_m} for op in cal.operations],
+            "correction_factors": [
+                {"sensor_id": f.sensor_id,
+                 "direction": "lowering" if f.kind == "lower" else "hoisting",
+                 "C_f": f.value, "std": f.std, "count": f.count,
+                 "step_percent": f.step_percent} for f in cal.factors],
+            "suspended_weight_t": cal.load_N / cfg.gravity_m_per_s2 / 1000.0,
+            "hook_load_t": (cal.load_N / cfg.gravity_m_per_s2 - cfg.cranes[crane].block_mass_kg)
+            / 1000.0,
+            "mu_kin": None if math.isnan(cal.mu_kin) else cal.mu_kin,
+            "mu_stat": None if math.isnan(cal.mu_stat) else cal.mu_stat,
+            "rms_step_misfit_percent": (None if math.isnan(cal.rms_step_misfit_percent)
+                                        else cal.rms_step_misfit_percent),
+        }
+    if args.json:
+        json.dump(out, sys.stdout, indent=2)
+        print()
+    else:
+        _print(out)
+    return 0
+
+
+def _print(out: dict) -> None:
+    print(f"load correction factors C_f = Load / (Load + dLoad)  (thesis eq. 3.3)  {out['bag']}")
+    for crane, res in out["cranes"].items():
+        cf = {(f["sensor_id"], f["direction"]): f for f in res["correction_factors"]}
+        sensors = sorted({k[0] for k in cf})
+        print(f"\ncrane {crane}: hook load {res['hook_load_t']:.0f} t (block + load "
+              f"{res['suspended_weight_t']:.0f} t), {len(res['operations'])} operations")
+        head = "".join(f"  sensor {s} " for s in sensors)
+        print(f"  {'':10s}{head}")
+        for direction in ("lowering", "hoisting"):
+            cells = []
+            for s in sensors:
+                f = cf.get((s, direction))
+                cells.append(f"  {f['C_f']:.3f} ({f['count']})" if f else "      -     ")
+            print(f"  {direction:10s}" + "".join(cells))
+        if res["mu_kin"] is not None:
+            print(f"  fitted friction: mu_kin {res['mu_kin']:.3f}, mu_stat {res['mu_stat']:.3f} "
+                  f"(step misfit {res['rms_step_misfit_percent']:.2f} % RMS)")
