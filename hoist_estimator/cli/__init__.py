@@ -24,6 +24,8 @@ from hoist_estimator.errors import HoistEstimatorError
 SUBCOMMANDS = (
     "reeving",
     "calibrate",
+    "echo",
+    "play",
 )
 
 PROG = "hoist-estimator"

@@ -48,3 +48,21 @@ def spawn(script: str, *args: str, env: dict) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+@pytest.fixture
+def scripts_env(ros_env):
+    """``ros_env`` with ``tests/ros/scripts`` on PYTHONPATH (for the helper modules there)."""
+    return dict(ros_env, PYTHONPATH=str(HERE / "scripts") + os.pathsep + ros_env["PYTHONPATH"])
+
+
+def run_cli(*args: str, env: dict, timeout: float = 60) -> subprocess.CompletedProcess:
+    """Run ``hoist-estimator ARGS...`` to the end (``scripts/hoist_cli.py``: the real main)."""
+    return subprocess.run(
+        [sys.executable, str(HERE / "scripts" / "hoist_cli.py"), *args],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        timeout=timeout,
+    )

@@ -18,6 +18,7 @@ def test_first_order_lowpass_step_and_ramp_are_exact():
     ts = t[100:]
     expected = 1.0 - (tau / dt) * (np.exp(dt / tau) - 1.0) * np.exp(-(ts - t_a) / tau)
     np.testing.assert_allclose(y[100:], expected, atol=1e-12)
+    t = np.arange(0.0, 20.0, 0.01)  # the start transient decays as exp(-t / tau)
     ramp = 2.0 * t
     y = first_order_lowpass(t, ramp, tau)
     # steady-state lag of a ramp through tau y' + y = x is 2 * tau
