@@ -51,7 +51,7 @@ cranes:
     sheave:                        # one sheave type throughout the reeving (thesis Table 4.2 missing)
       radius_m: 0.85               # chosen: pitch radius, D/d = 27.5 for the 61.7 mm wire
       inertia_kg_m2: 400.0         # chosen: ~1.6 t spoked steel sheave, J ~ 0.35 m R^2
-      friction_radius_m: 0.0081    # chosen: arm r of M_fric = mu F_pin r (eq. 2.23). With the
+      friction_radius_m: 0.0087    # chosen: arm r of M_fric = mu F_pin r (eq. 2.23). With the
                                    # thesis's tuned mu_kin 0.261 / mu_stat 0.524 this reproduces its
                                    # 5 % step at the measuring sheave (thesis 4.7); only mu*r matters.
     pins:
@@ -81,7 +81,7 @@ cranes:
     sheave:
       radius_m: 0.85
       inertia_kg_m2: 400.0
-      friction_radius_m: 0.0081
+      friction_radius_m: 0.0087
     pins:
       beta_rad: 0.0
       plc_correction_factor: 1.0
