@@ -1,0 +1,18 @@
+# Parameters of the hook_load_estimator node (ros2 run hoist_estimator hook_load_estimator
+#   --ros-args --params-file config/hook_load_estimator.params.yaml).
+hook_load_estimator:
+  ros__parameters:
+    # Vessel/crane/reeving/alarm configuration (YAML, see config/thialf_dual_4x20.yaml).
+    # Empty: the package's default config.
+    config_file: ""
+    # Cranes to estimate; [""] = every crane of the config.
+    cranes: [""]
+    # [ADVANCED] Model run beside the crane: "reeving" (the sheave-friction reeving per crane).
+    plant: reeving
+    # [ADVANCED] Inputs are applied in header-stamp order once a newer stamp is this far
+    # ahead [s]; larger tolerates more network reordering, adds that much latency.
+    reorder_latency_s: 0.25
+    # Period of /diagnostics and of the staleness check [s].
+    diagnostics_period_s: 1.0
+    # Standard: take time from /clock (bag replay with --clock).
+    use_sim_time: false

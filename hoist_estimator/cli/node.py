@@ -1,0 +1,35 @@
+"""``hoist-estimator node``: the live hook-load estimator (rclpy node)."""
+from __future__ import annotations
+
+import argparse
+
+NAME = "node"
+HELP = "run the live hook-load estimator node (rclpy)"
+DESCRIPTION = """\
+Subscribe to /mru/motion, /crane/<c>/load_pin and /crane/<c>/state (SensorDataQoS), step the
+reeving model beside the crane, and publish /crane/<c>/hook_load (HookLoadEstimate),
+/crane/<c>/alarm (HookLoadAlarm, latched) and /diagnostics. The same node is installed for
+`ros2 run hoist_estimator hook_load_estimator`.
+
+ROS parameters (after --ros-args, e.g. --params-file config/hook_load_estimator.params.yaml or
+-p cranes:=[ps]): config_file, cranes, plant, reorder_latency_s, diagnostics_period_s,
+use_sim_time. Ctrl-C stops it.
+
+examples:
+  hoist-estimator node
+  hoist-estimator node --ros-args --params-file config/hook_load_estimator.params.yaml
+  hoist-estimator node --ros-args -p cranes:="[ps]" -p use_sim_time:=true
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", default=None, metavar="YAML",
+                   help="configuration file (default for the config_file parameter)")
+    p.add_argument("--ros-args", nargs=argparse.REMAINDER, default=None, dest="ros_args",
+                   help="everything after this goes to ROS (parameters, remapping)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from hoist_estimator.ros.node import run_node
+
+    return run_node(args)

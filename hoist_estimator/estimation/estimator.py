@@ -1,0 +1,455 @@
+"""The live hook-load estimator (ROS-free): the model runs beside the crane, the pins correct it.
+
+Fusion (why a per-pin Kalman filter on the static level, with the dynamics from the model)
+------------------------------------------------------------------------------------------
+The pins see the true load through two distortions: sheave friction scales each pin's wire
+force away from the mean fall force by a factor that changes at every winch operation and
+then stays (stick-slip, ~ +-5 %), and while the sheaves stick the pins under-read fast load
+fluctuations. Both are what the reeving model computes. So:
+
+1. The plant (the coupled model, driven by the measured vessel motion and winch payouts)
+   predicts, for its current load, the wire force at each measuring sheave p_i, the mean
+   fall force f = F_falls / falls and the true hook load H.
+2. Each pin reading w_i (eq. 3.1) is corrected by the live friction factor c_i = p_i / f
+   (w_i / c_i is the mean fall force the pin implies), and the model's dynamic part
+   f - f_static is removed. What is left measures the static mean fall force; a scalar
+   Kalman filter per pin (random walk, :mod:`static_filter`) averages the pin noise away.
+   Its variance is the pin noise plus a fraction of the predicted dynamics (the model's
+   dynamic uncertainty).
+3. The static hook load is W = falls * mean_i(f_i) - block weight; the hook load is
+   H = W + s (H_model - H_model,static) with s = W / H_model,static: the static part from the
+   pins, the dynamic part from the model, which the friction does not attenuate.
+
+A complementary filter with a fixed crossover would do step 3 too; the Kalman form gives the
+crossover from the noise levels and a 1-sigma for free, and a pin that drops out simply stops
+updating its filter (the estimate degrades to model-only with the last static level).
+
+Inputs arrive in any order: they are checked on arrival (:class:`InputValidator`), held in a
+reorder buffer and applied in stamp order, so a live run and an offline replay of the same
+messages compute the same estimates. Each accepted MRU sample is a tick; without MRU the
+ticks follow the pins at ``tick_hz``.
+
+Times are float seconds (the node converts ROS time at its boundary); forces in N.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hoist_estimator.estimation.alarms import AlarmManager
+from hoist_estimator.estimation.inputs import InputValidator
+from hoist_estimator.estimation.plant import Plant, PlantOutput
+from hoist_estimator.estimation.records import (AlarmEvent, CraneStateSample, DiagnosticRecord,
+                                                InputIssue, Level, MruSample, PinSample)
+from hoist_estimator.estimation.reorder import ReorderBuffer
+from hoist_estimator.estimation.static_filter import CraneLoadFilter, LevelFilterSettings
+from hoist_estimator.io.config import Config
+
+__all__ = ["EstimatorSettings", "HookLoadEstimateRecord", "EstimatorOutput", "Estimator",
+           "WINCH_IDLE", "WINCH_HOISTING", "WINCH_LOWERING"]
+
+WINCH_IDLE, WINCH_HOISTING, WINCH_LOWERING = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class EstimatorSettings:
+    """Tuning of the estimator (all have documented defaults; the node exposes them).
+
+    Attributes
+    ----------
+    reorder_latency_s : float
+        Inputs are applied in stamp order once the newest stamp is this far ahead [s].
+    tick_hz : float
+        Tick rate when no MRU arrives [Hz].
+    pin_max_age_s : float
+        A pin reading older than this is not used in the corrected readings [s].
+    history_s : float
+        Model history kept to evaluate the model at a pin's stamp [s].
+    dynamic_uncertainty : float
+        1-sigma uncertainty of the model's dynamic part, as a fraction of it [-].
+    reset_band : (float, float)
+        The model is re-hung with the estimated load when W / (model static load) leaves it.
+    winch_speed_threshold_m_s : float
+        |mean winch speed| above which the winches count as moving [m/s].
+    level : LevelFilterSettings
+    """
+
+    reorder_latency_s: float = 0.25
+    tick_hz: float = 10.0
+    pin_max_age_s: float = 0.5
+    history_s: float = 2.0
+    dynamic_uncertainty: float = 0.1
+    reset_band: tuple[float, float] = (0.8, 1.25)
+    winch_speed_threshold_m_s: float = 0.01
+    level: LevelFilterSettings = LevelFilterSettings()
+
+
+@dataclass(frozen=True)
+class HookLoadEstimateRecord:
+    """One estimate of one crane (the fields of ``HookLoadEstimate.msg``, SI units).
+
+    Attributes
+    ----------
+    t_s : float, time of the tick [s]
+    crane : str
+    hook_load_N, hook_load_sigma_N, static_load_N : [N]
+    dynamic_amplification : [-] max hook load / static load over the DAF window
+    plc_load_N : [N] constant-C_f PLC reading (eq. 3.2) minus the block's weight (tare)
+    corrected_load_N : [N] pins corrected by the live friction model (instantaneous)
+    pin_wire_force_corrected_N : tuple [N] per sensor, in sensor-id order
+    correction_factor : [-] live C_f = mean fall force / mean measuring-sheave force (eq. 3.3)
+    winch_mode : int, 0 idle, 1 hoisting, 2 lowering
+    sheaves_stuck : bool
+    model_residual_N : [N] measured minus predicted pins, in hook-load units
+    model_only : bool, no fresh pin reading was used (degraded)
+    """
+
+    t_s: float
+    crane: str
+    hook_load_N: float
+    hook_load_sigma_N: float
+    static_load_N: float
+    dynamic_amplification: float
+    plc_load_N: float
+    corrected_load_N: float
+    pin_wire_force_corrected_N: tuple[float, ...]
+    correction_factor: float
+    winch_mode: int
+    sheaves_stuck: bool
+    model_residual_N: float
+    model_only: bool = False
+
+
+@dataclass
+class EstimatorOutput:
+    """What one call of :meth:`Estimator.process` produced."""
+
+    estimates: list[HookLoadEstimateRecord] = field(default_factory=list)
+    alarms: list[AlarmEvent] = field(default_factory=list)
+    issues: list[InputIssue] = field(default_factory=list)
+
+    def extend(self, other: EstimatorOutput) -> None:
+        self.estimates += other.estimates
+        self.alarms += other.alarms
+        self.issues += other.issues
+
+
+@dataclass
+class _Crane:
+    name: str
+    falls: int
+    n_sensors: int
+    cos_beta: float
+    block_weight_N: float
+    plc_cf: float
+    noise_wire_N: float
+    state: CraneStateSample | None = None
+    pins: dict[int, PinSample] = field(default_factory=dict)
+    pending: list[PinSample] = field(default_factory=list)
+    filter: CraneLoadFilter | None = None
+    history: deque = field(default_factory=deque)
+    daf_window: deque = field(default_factory=deque)
+    last_residual_sigma_N: float = float("nan")
+
+
+class Estimator:
+    """Estimate every crane's true hook load from the measured inputs (see module docstring).
+
+    Parameters
+    ----------
+    cfg : Config
+    plant : Plant
+        The model run beside the crane (e.g. :class:`~hoist_estimator.estimation.plant.
+        ReevingPlant` or the coupled plant). Its cranes are estimated.
+    settings : EstimatorSettings
+    """
+
+    def __init__(self, cfg: Config, plant: Plant, settings: EstimatorSettings = EstimatorSettings()
+                 ) -> None:
+        self.cfg = cfg
+        self.plant = plant
+        self.settings = settings
+        self.validator = InputValidator.from_config(cfg)
+        self.alarms = AlarmManager.from_config(cfg)
+        self._buffer = ReorderBuffer(settings.reorder_latency_s)
+        self._cranes: dict[str, _Crane] = {}
+        for name in plant.cranes:
+            c = cfg.cranes[name]
+            self._cranes[name] = _Crane(
+                name=name, falls=plant.falls(name), n_sensors=2,
+                cos_beta=math.cos(c.pins.beta_rad), block_weight_N=plant.block_weight_N(name),
+                plc_cf=c.pins.plc_correction_factor,
+                noise_wire_N=c.pins.noise_std_N * 0.5 / math.cos(c.pins.beta_rad))
+        self._mru: MruSample | None = None
+        self._last_tick = -math.inf
+        self._initialized = False
+        self._now = -math.inf
+        self._pending_issues: list[InputIssue] = []
+        self.ticks = 0
+
+    # ------------------------------------------------------------------ inputs
+    def push(self, sample: MruSample | PinSample | CraneStateSample) -> list[InputIssue]:
+        """Check a sample on arrival and queue it for :meth:`process`; returns its issues."""
+        if isinstance(sample, MruSample):
+            check = self.validator.check_mru(sample)
+        elif isinstance(sample, PinSample):
+            check = self.validator.check_pin(sample)
+        elif isinstance(sample, CraneStateSample):
+            check = self.validator.check_crane_state(sample)
+        else:
+            raise TypeError(f"not a sample: {type(sample).__name__}")
+        self._pending_issues += list(check.issues)
+        if check.accepted:
+            if not self._buffer.push(sample.t_s, sample):
+                self._pending_issues.append(InputIssue(
+                    sample.t_s, check.source, getattr(sample, "crane", None), "stamp",
+                    f"{check.source} sample {self._now - sample.t_s:.2f} s late: dropped",
+                    self._now - sample.t_s, self.settings.reorder_latency_s))
+        return list(check.issues)
+
+    @property
+    def late_dropped(self) -> int:
+        """Samples that arrived after their stamp had been processed."""
+        return self._buffer.late
+
+    # ------------------------------------------------------------------ processing
+    def process(self, *, flush: bool = False, now_s: float | None = None) -> EstimatorOutput:
+        """Apply the samples that are ready (all with ``flush``; with ``now_s`` also those
+        older than ``now_s`` minus the reorder latency); tick where due."""
+        out = EstimatorOutput()
+        issues, self._pending_issues = self._pending_issues, []
+        out.issues += issues
+        ready = self._buffer.flush() if flush else self._buffer.pop_ready(now_s)
+        if issues and not ready:
+            out.alarms += self.alarms.update_inputs(max(self._now, 0.0), issues, None)
+            issues = []
+        for t, sample in ready:
+            self._now = max(self._now, t)
+            if isinstance(sample, MruSample):
+                self._mru = sample
+                out.extend(self._tick(t, issues))
+                issues = []
+            elif isinstance(sample, PinSample):
+                crane = self._cranes.get(sample.crane)
+                if crane is not None:
+                    crane.pins[sample.sensor_id] = sample
+                    crane.pending.append(sample)
+                if self._mru_stale(t) and t - self._last_tick >= 1.0 / self.settings.tick_hz:
+                    out.extend(self._tick(t, issues))
+                    issues = []
+            else:
+                crane = self._cranes.get(sample.crane)
+                if crane is not None:
+                    crane.state = sample
+        if issues:
+            out.alarms += self.alarms.update_inputs(max(self._now, 0.0), issues, None)
+        return out
+
+    def idle(self, now_s: float) -> EstimatorOutput:
+        """Call periodically when inputs may have stopped: applies what is due by ``now_s``
+        [s, input time] and raises SENSOR_STALE for every input older than the timeout."""
+        out = self.process(now_s=now_s)
+        self._now = max(self._now, now_s)
+        out.alarms += self.alarms.update_inputs(now_s, (), self.validator.stale_sources(now_s))
+        return out
+
+    def _mru_stale(self, t: float) -> bool:
+        return self._mru is None or t - self._mru.t_s > self.validator.stale_timeout_s
+
+    def _payout(self, crane: _Crane, t: float) -> np.ndarray:
+        """Winch payout at ``t``: the newest crane state, not extrapolated (an extrapolation
+        overshoots when the winches stop and the correction would reverse the wire over the
+        sheaves, which friction punishes)."""
+        return np.asarray(crane.state.winch_payout_m, dtype=float)
+
+    def _vessel(self, t: float) -> np.ndarray | None:
+        m = self._mru
+        if m is None or self._mru_stale(t):
+            return None
+        v = np.array([m.heave_m, m.roll_rad, m.pitch_rad, m.heave_rate, m.roll_rate,
+                      m.pitch_rate, m.heave_accel, m.roll_accel, m.pitch_accel], dtype=float)
+        return v
+
+    def _try_initialize(self, t: float) -> bool:
+        hooks, payouts = {}, {}
+        for c in self._cranes.values():
+            fresh = [p for p in c.pins.values() if t - p.t_s <= self.settings.pin_max_age_s]
+            if c.state is None or len(fresh) < 1:
+                return False
+            wires = [0.5 * p.pin_force_N / c.cos_beta for p in fresh]
+            f0 = float(np.mean(wires))
+            hooks[c.name] = f0 * c.falls - c.block_weight_N
+            payouts[c.name] = self._payout(c, t)
+        self.plant.reset(t, hooks, payouts)
+        for c in self._cranes.values():
+            f0 = (hooks[c.name] + c.block_weight_N) / c.falls
+            c.filter = CraneLoadFilter(f0, 0.05 * f0, c.n_sensors, self.settings.level)
+            c.history.clear()
+            c.pending.clear()
+        self._initialized = True
+        return True
+
+    def _tick(self, t: float, issues: list[InputIssue]) -> EstimatorOutput:
+        out = EstimatorOutput()
+        self._last_tick = t
+        self.ticks += 1
+        if not self._initialized and not self._try_initialize(t):
+            out.alarms += self.alarms.update_inputs(t, issues, self.validator.stale_sources(t))
+            return out
+        payouts = {c.name: self._payout(c, t) for c in self._cranes.values()
+                   if c.state is not None}
+        self.plant.advance(t, self._vessel(t), payouts)
+        rehang = {}
+        for c in self._cranes.values():
+            model = self.plant.output(c.name)
+            c.history.append((t, model))
+            while c.history and t - c.history[0][0] > self.settings.history_s:
+                c.history.popleft()
+            rec = self._estimate(c, t, model)
+            out.estimates.append(rec)
+            ratio = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
+            lo, hi = self.settings.reset_band
+            if not lo <= ratio <= hi and rec.winch_mode == WINCH_IDLE:
+                rehang[c.name] = rec.static_load_N
+            out.alarms += self._crane_alarms(c, t, rec, model)
+        out.alarms += self.alarms.update_inputs(t, issues, self.validator.stale_sources(t))
+        if rehang:
+            hooks = {c.name: rehang.get(c.name, self.plant.output(c.name).hook_static_N)
+                     for c in self._cranes.values()}
+            self.plant.reset(t, hooks, payouts)
+            for c in self._cranes.values():
+                c.history.clear()
+        return out
+
+    def _model_at(self, c: _Crane, t: float) -> PlantOutput | None:
+        """The model's prediction at ``t`` (linear between ticks), None if out of the history."""
+        h = c.history
+        if not h or t > h[-1][0] + 1e-9 or t < h[0][0] - 1e-9:
+            return None
+        if len(h) == 1 or t >= h[-1][0]:
+            return h[-1][1]
+        for k in range(len(h) - 1, 0, -1):
+            t0, m0 = h[k - 1]
+            t1, m1 = h[k]
+            if t0 <= t <= t1:
+                a = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
+                return PlantOutput(t, (1 - a) * m0.fall_force_N + a * m1.fall_force_N,
+                                   (1 - a) * m0.pin_wire_force_N + a * m1.pin_wire_force_N,
+                                   (1 - a) * m0.hook_load_N + a * m1.hook_load_N,
+                                   m1.hook_static_N, min(m0.min_tension_N, m1.min_tension_N),
+                                   m1.stuck)
+        return None
+
+    def _estimate(self, c: _Crane, t: float, model: PlantOutput) -> HookLoadEstimateRecord:
+        s = self.settings
+        f_static_model = (model.hook_static_N + c.block_weight_N) / c.falls
+        # 1. fuse the pin samples that arrived since the last tick, each at its own stamp
+        operating = self._operating(c)
+        filt = c.filter
+        for p in c.pending:
+            m = self._model_at(c, p.t_s)
+            if m is None or not 1 <= p.sensor_id <= min(c.n_sensors, m.pin_wire_force_N.size):
+                continue
+            f_model = m.fall_force_N / c.falls
+            ci = m.pin_wire_force_N[p.sensor_id - 1] / f_model
+            dyn = f_model - f_static_model
+            wire = 0.5 * p.pin_force_N / c.cos_beta
+            # the pin's static wire force: the measured one less the model's dynamic part
+            # (the friction ratio applies to the dynamic part too)
+            z = wire - ci * dyn
+            r = c.noise_wire_N ** 2 + (s.dynamic_uncertainty * ci * dyn) ** 2 + 1.0
+            filt.update(p.t_s, p.sensor_id, ci, z, r, operating)
+        c.pending.clear()
+        filt.predict(t, operating)
+        # 2. static level and hook load
+        f_static = filt.f
+        p_static = filt.f_var
+        static = f_static * c.falls - c.block_weight_N
+        scale = static / model.hook_static_N if model.hook_static_N > 0 else 1.0
+        dyn_hook = scale * (model.hook_load_N - model.hook_static_N)
+        hook = static + dyn_hook
+        sigma = math.sqrt(p_static * c.falls ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2)
+        # 3. readings: PLC, friction-corrected, live correction factor, residual
+        f_model = model.fall_force_N / c.falls
+        fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= s.pin_max_age_s}
+        corr, wires, resid = [], [], []
+        fs = f_static / f_static_model if f_static_model > 0 else 1.0
+        for sid in range(1, c.n_sensors + 1):
+            p = fresh.get(sid)
+            if p is None or sid > model.pin_wire_force_N.size:
+                corr.append(float("nan"))
+                continue
+            ci = model.pin_wire_force_N[sid - 1] / f_model * filt.b(sid)
+            wire = 0.5 * p.pin_force_N / c.cos_beta
+            wires.append(wire)
+            corr.append(wire / ci)
+            m_at = self._model_at(c, p.t_s) or model
+            resid.append(wire - fs * filt.b(sid) * m_at.pin_wire_force_N[sid - 1])
+        good = [x for x in corr if math.isfinite(x)]
+        block_part = model.fall_force_N - model.hook_load_N  # block weight + inertia
+        corrected = (float(np.mean(good)) * c.falls - block_part) if good else float("nan")
+        plc = (c.plc_cf * float(np.sum(wires)) * c.falls / c.n_sensors - c.block_weight_N
+               if len(wires) == c.n_sensors else float("nan"))
+        mean_pin = float(np.mean([model.pin_wire_force_N[i] * filt.b(i + 1)
+                                  for i in range(min(c.n_sensors, model.pin_wire_force_N.size))]))
+        cf = f_model / mean_pin if mean_pin > 0 else float("nan")
+        per = c.falls / c.n_sensors
+        residual = float(np.sum(resid)) * per if resid else float("nan")
+        c.last_residual_sigma_N = math.sqrt(
+            len(resid) * (c.noise_wire_N * per) ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2
+            + p_static * c.falls ** 2) if resid else float("nan")
+        # 4. dynamic amplification over the window
+        c.daf_window.append((t, hook))
+        while c.daf_window and t - c.daf_window[0][0] > self.cfg.alarms.daf_window_s:
+            c.daf_window.popleft()
+        daf = max(h for _, h in c.daf_window) / static if static > 0 else float("nan")
+        mode = self._winch_mode(c)
+        return HookLoadEstimateRecord(
+            t, c.name, hook, sigma, static, daf, plc, corrected, tuple(corr), cf, mode,
+            model.stuck, residual, model_only=not good)
+
+    def _winch_mode(self, c: _Crane) -> int:
+        if c.state is None or not len(c.state.winch_speed_m_s):
+            return WINCH_IDLE
+        v = float(np.mean(c.state.winch_speed_m_s))
+        if v < -self.settings.winch_speed_threshold_m_s:
+            return WINCH_HOISTING
+        if v > self.settings.winch_speed_threshold_m_s:
+            return WINCH_LOWERING
+        return WINCH_IDLE
+
+    def _operating(self, c: _Crane) -> bool:
+        return self._winch_mode(c) != WINCH_IDLE
+
+    def _crane_alarms(self, c: _Crane, t: float, rec: HookLoadEstimateRecord,
+                      model: PlantOutput) -> list[AlarmEvent]:
+        fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= self.settings.pin_max_age_s}
+        diff = pred = None
+        if 1 in fresh and 2 in fresh and model.pin_wire_force_N.size >= 2:
+            diff = fresh[1].pin_force_N - fresh[2].pin_force_N
+            fs = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
+            b1, b2 = c.filter.b(1), c.filter.b(2)
+            pred = fs * 2.0 * c.cos_beta * (b1 * model.pin_wire_force_N[0]
+                                            - b2 * model.pin_wire_force_N[1])
+        scale = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
+        return self.alarms.update(
+            t, c.name, hook_load_N=rec.hook_load_N, daf=rec.dynamic_amplification,
+            min_tension_N=model.min_tension_N * scale, pin_difference_N=diff,
+            predicted_pin_difference_N=pred, static_load_N=rec.static_load_N,
+            residual_N=rec.model_residual_N, residual_sigma_N=c.last_residual_sigma_N)
+
+    # ------------------------------------------------------------------ status
+    def diagnostics(self) -> list[DiagnosticRecord]:
+        """Per-source input counts, alarm summaries and the estimator's own status."""
+        now = max(self._now, 0.0)
+        recs = self.validator.diagnostics(now) + self.alarms.diagnostics()
+        level = Level.OK if self._initialized else Level.WARN
+        recs.append(DiagnosticRecord(
+            level, "hoist_estimator/estimator",
+            "estimating" if self._initialized else "waiting for pins and crane state",
+            {"ticks": str(self.ticks), "late_dropped": str(self.late_dropped),
+             "queued": str(len(self._buffer))}))
+        return recs

@@ -1,0 +1,247 @@
+"""The rclpy hook-load estimator node: a thin shell around a ready :class:`Estimator`.
+
+Topics (DESIGN.md)
+------------------
+in (SensorDataQoS, REP 2003): ``/mru/motion`` (VesselMotion), ``/crane/<c>/load_pin``
+(LoadPin), ``/crane/<c>/state`` (CraneState);
+out: ``/crane/<c>/hook_load`` (HookLoadEstimate, reliable), ``/crane/<c>/alarm``
+(HookLoadAlarm, reliable + transient local, so a late subscriber sees the active alarms),
+``/diagnostics`` (diagnostic_msgs/DiagnosticArray, every ``diagnostics_period_s``).
+
+Parameters (``--ros-args --params-file node.yaml``; see ``config/hook_load_estimator.params.yaml``)
+-------------------------------------------------------------------------------------------------
+config_file (str, default: the package's config/thialf_dual_4x20.yaml)
+    Vessel/crane/reeving/alarm configuration.
+cranes (str[], default: all cranes of the config)
+    Cranes to estimate.
+plant (str, "reeving"; [ADVANCED])
+    Model run beside the crane.
+reorder_latency_s (float, 0.25 s; [ADVANCED])
+    Inputs are applied in header-stamp order once a newer stamp is this far ahead.
+diagnostics_period_s (float, 1.0 s)
+    Period of /diagnostics and of the staleness check.
+use_sim_time (bool, false)
+    Standard ROS parameter; the staleness clock then follows /clock.
+
+Stamps: every input is used at its header stamp; every output carries the stamp of the tick
+it belongs to, strictly increasing per topic. A callback never raises: bad input becomes an
+INPUT_INVALID alarm and a diagnostic, and the estimate continues.
+"""
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import rclpy
+import rclpy.executors
+from builtin_interfaces.msg import Time
+from rclpy.context import Context
+from rclpy.signals import SignalHandlerOptions
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from hoist_estimator.estimation.estimator import Estimator, EstimatorOutput
+from hoist_estimator.estimation.records import CraneStateSample, MruSample, PinSample
+from hoist_estimator.msg import CraneState, HookLoadAlarm, HookLoadEstimate, LoadPin, VesselMotion
+from hoist_estimator.ros.qos import alarm_qos, diagnostics_qos, estimate_qos, sensor_qos
+
+__all__ = ["HookLoadEstimatorNode", "stamp_to_s", "s_to_stamp"]
+
+
+def stamp_to_s(stamp: Any) -> float:
+    """builtin_interfaces/Time -> float seconds (the one place ROS time becomes a float)."""
+    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+
+
+def s_to_stamp(t_s: float) -> Time:
+    """float seconds -> builtin_interfaces/Time (nanoseconds rounded)."""
+    ns = int(round(t_s * 1e9))
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _f(x: float) -> float:
+    return float(x) if x is not None else math.nan
+
+
+class HookLoadEstimatorNode:
+    """Wire a ready estimator to ROS topics.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node to create subscriptions, publishers and timers on.
+    estimator : Estimator
+    cranes : sequence of str
+        Cranes whose topics are subscribed and published.
+    diagnostics_period_s : float
+    """
+
+    def __init__(self, node, estimator: Estimator, cranes, diagnostics_period_s: float = 1.0
+                 ) -> None:
+        self.node = node
+        self.est = estimator
+        self.cranes = tuple(cranes)
+        self.log = node.get_logger()
+        self._last_stamp: dict[str, int] = {}
+        self._last_input_s = None
+        self._last_input_wall = None
+        self.published = 0
+        self._subs = [node.create_subscription(VesselMotion, "/mru/motion", self._on_mru,
+                                               sensor_qos())]
+        self._est_pub, self._alarm_pub = {}, {}
+        for c in self.cranes:
+            self._subs.append(node.create_subscription(
+                LoadPin, f"/crane/{c}/load_pin", lambda m, c=c: self._on_pin(m, c), sensor_qos()))
+            self._subs.append(node.create_subscription(
+                CraneState, f"/crane/{c}/state", lambda m, c=c: self._on_state(m, c),
+                sensor_qos()))
+            self._est_pub[c] = node.create_publisher(HookLoadEstimate, f"/crane/{c}/hook_load",
+                                                     estimate_qos())
+            self._alarm_pub[c] = node.create_publisher(HookLoadAlarm, f"/crane/{c}/alarm",
+                                                       alarm_qos())
+        self._diag_pub = node.create_publisher(DiagnosticArray, "/diagnostics", diagnostics_qos())
+        self._timer = node.create_timer(diagnostics_period_s, self._on_timer)
+
+    # ------------------------------------------------------------------ callbacks
+    def _guard(self, fn, *args) -> None:
+        try:
+            fn(*args)
+        except Exception as err:  # a callback must never take the node down
+            self.log.error(f"input dropped: {type(err).__name__}: {err}")
+
+    def _on_mru(self, msg) -> None:
+        self._guard(self._push, MruSample(
+            stamp_to_s(msg.header.stamp), msg.heave, msg.roll, msg.pitch, msg.heave_rate,
+            msg.roll_rate, msg.pitch_rate, msg.heave_accel, msg.roll_accel, msg.pitch_accel))
+
+    def _on_pin(self, msg, topic_crane: str) -> None:
+        self._guard(self._push, PinSample(stamp_to_s(msg.header.stamp), msg.crane or topic_crane,
+                                          int(msg.sensor_id), msg.pin_force))
+
+    def _on_state(self, msg, topic_crane: str) -> None:
+        self._guard(self._push, CraneStateSample(
+            stamp_to_s(msg.header.stamp), msg.crane or topic_crane, msg.boom_angle,
+            msg.slew_angle, msg.hoist_length, tuple(msg.winch_payout), tuple(msg.winch_speed)))
+
+    def _push(self, sample) -> None:
+        self.est.push(sample)
+        if math.isfinite(sample.t_s):
+            if self._last_input_s is None or sample.t_s > self._last_input_s:
+                self._last_input_s = sample.t_s
+            self._last_input_wall = time.monotonic()
+        self._publish(self.est.process())
+
+    def _now_s(self) -> float | None:
+        """Input time now: the newest stamp plus the clock time since it arrived."""
+        if self._last_input_s is None:
+            return None
+        return self._last_input_s + (time.monotonic() - self._last_input_wall)
+
+    def _on_timer(self) -> None:
+        try:
+            now = self._now_s()
+            if now is not None:
+                self._publish(self.est.idle(now))
+            self._publish_diagnostics()
+        except Exception as err:
+            self.log.error(f"timer: {type(err).__name__}: {err}")
+
+    # ------------------------------------------------------------------ outputs
+    def _stamp(self, key: str, t_s: float) -> Time:
+        ns = int(round(t_s * 1e9))
+        last = self._last_stamp.get(key)
+        if last is not None and ns <= last:
+            ns = last + 1
+        self._last_stamp[key] = ns
+        return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+    def _publish(self, out: EstimatorOutput) -> None:
+        for e in out.estimates:
+            if e.crane not in self._est_pub:
+                continue
+            m = HookLoadEstimate()
+            m.header.stamp = self._stamp(f"est/{e.crane}", e.t_s)
+            m.header.frame_id = e.crane
+            m.crane = e.crane
+            m.hook_load = _f(e.hook_load_N)
+            m.hook_load_sigma = _f(e.hook_load_sigma_N)
+            m.static_load = _f(e.static_load_N)
+            m.dynamic_amplification = _f(e.dynamic_amplification)
+            m.plc_load = _f(e.plc_load_N)
+            m.corrected_load = _f(e.corrected_load_N)
+            m.pin_wire_force_corrected = [float(x) for x in e.pin_wire_force_corrected_N]
+            m.correction_factor = _f(e.correction_factor)
+            m.winch_mode = int(e.winch_mode)
+            m.sheaves_stuck = bool(e.sheaves_stuck)
+            m.model_residual = _f(e.model_residual_N)
+            self._est_pub[e.crane].publish(m)
+            self.published += 1
+        for a in out.alarms:
+            pub = self._alarm_pub.get(a.crane)
+            if pub is None:
+                continue
+            m = HookLoadAlarm()
+            m.header.stamp = self._stamp(f"alarm/{a.crane}", a.t_s)
+            m.header.frame_id = a.crane
+            m.crane = a.crane
+            m.level = int(a.level)
+            m.code = a.code
+            m.message = a.message
+            m.value = _f(a.value)
+            m.limit = _f(a.limit)
+            pub.publish(m)
+            self.log.warning(f"{a.crane} {a.code} level {int(a.level)}: {a.message}") \
+                if a.level else self.log.info(f"{a.crane} {a.code} cleared: {a.message}")
+
+    def _publish_diagnostics(self) -> None:
+        arr = DiagnosticArray()
+        arr.header.stamp = self.node.get_clock().now().to_msg()
+        for rec in self.est.diagnostics():
+            st = DiagnosticStatus()
+            st.level = bytes([int(rec.level)])
+            st.name = rec.name
+            st.message = rec.message
+            st.hardware_id = "hoist_estimator"
+            st.values = [KeyValue(key=str(k), value=str(v)) for k, v in rec.values.items()]
+            arr.status.append(st)
+        self._diag_pub.publish(arr)
+
+
+def run_node(args) -> int:
+    """Build the estimator from the node's parameters and spin until Ctrl-C."""
+    from hoist_estimator.estimation.estimator import EstimatorSettings
+    from hoist_estimator.estimation.plant import ReevingPlant
+    from hoist_estimator.io.config import default_config_path, load_config
+
+    ros_args = list(args.ros_args or [])
+    context = Context()
+    rclpy.init(args=["hook_load_estimator", "--ros-args", *ros_args] if ros_args else None,
+               context=context, signal_handler_options=SignalHandlerOptions.NO)
+    node = rclpy.create_node("hook_load_estimator", context=context)
+    try:
+        node.declare_parameter("config_file", str(args.config or default_config_path()))
+        node.declare_parameter("cranes", [""])
+        node.declare_parameter("plant", "reeving")
+        node.declare_parameter("reorder_latency_s", 0.25)
+        node.declare_parameter("diagnostics_period_s", 1.0)
+        cfg = load_config(node.get_parameter("config_file").value or None)
+        cranes = [c for c in node.get_parameter("cranes").value if c] or list(cfg.cranes)
+        settings = EstimatorSettings(
+            reorder_latency_s=float(node.get_parameter("reorder_latency_s").value))
+        plant = ReevingPlant(cfg, cranes)
+        est = Estimator(cfg, plant, settings)
+        shell = HookLoadEstimatorNode(node, est, cranes,
+                                      float(node.get_parameter("diagnostics_period_s").value))
+        node.get_logger().info(f"hook_load_estimator: cranes {', '.join(cranes)}, "
+                               f"config {node.get_parameter('config_file').value}")
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        try:
+            executor.spin()
+        except KeyboardInterrupt:
+            pass
+        node.get_logger().info(f"published {shell.published} estimates")
+    finally:
+        node.destroy_node()
+        context.try_shutdown()
+    return 0
