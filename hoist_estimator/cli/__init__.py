@@ -24,6 +24,8 @@ from hoist_estimator.errors import HoistEstimatorError
 SUBCOMMANDS = (
     "reeving",
     "calibrate",
+    "node",
+    "replay",
     "echo",
     "play",
 )

@@ -194,9 +194,12 @@ class AlarmManager:
         }
 
     @classmethod
-    def from_config(cls, cfg) -> "AlarmManager":
-        """The manager of a whole :class:`~hoist_estimator.io.config.Config`."""
-        return cls(cfg.alarms, crane_alarm_limits(cfg), gravity_m_per_s2=cfg.gravity_m_per_s2)
+    def from_config(cls, cfg, cranes=None) -> "AlarmManager":
+        """The manager of a :class:`~hoist_estimator.io.config.Config` (the cranes named in
+        ``cranes``, default all)."""
+        limits = {k: v for k, v in crane_alarm_limits(cfg).items()
+                  if cranes is None or k in cranes}
+        return cls(cfg.alarms, limits, gravity_m_per_s2=cfg.gravity_m_per_s2)
 
     @property
     def cranes(self) -> tuple[str, ...]:

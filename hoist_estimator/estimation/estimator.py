@@ -172,8 +172,8 @@ class Estimator:
         self.cfg = cfg
         self.plant = plant
         self.settings = settings
-        self.validator = InputValidator.from_config(cfg)
-        self.alarms = AlarmManager.from_config(cfg)
+        self.validator = InputValidator.from_config(cfg, cranes=plant.cranes)
+        self.alarms = AlarmManager.from_config(cfg, cranes=plant.cranes)
         self._buffer = ReorderBuffer(settings.reorder_latency_s)
         self._cranes: dict[str, _Crane] = {}
         for name in plant.cranes:
@@ -203,7 +203,12 @@ class Estimator:
             raise TypeError(f"not a sample: {type(sample).__name__}")
         self._pending_issues += list(check.issues)
         if check.accepted:
-            if not self._buffer.push(sample.t_s, sample):
+            # equal stamps: crane states, then pins, then the MRU sample (the tick) last, so a
+            # tick at t uses every input stamped t whatever order they arrived in
+            rank = ((2,) if isinstance(sample, MruSample) else
+                    (1, sample.crane, sample.sensor_id) if isinstance(sample, PinSample) else
+                    (0, sample.crane))
+            if not self._buffer.push(sample.t_s, sample, rank):
                 self._pending_issues.append(InputIssue(
                     sample.t_s, check.source, getattr(sample, "crane", None), "stamp",
                     f"{check.source} sample {self._now - sample.t_s:.2f} s late: dropped",
@@ -301,7 +306,9 @@ class Estimator:
             return out
         payouts = {c.name: self._payout(c, t) for c in self._cranes.values()
                    if c.state is not None}
-        self.plant.advance(t, self._vessel(t), payouts)
+        statics = {c.name: c.filter.f * c.falls - c.block_weight_N
+                   for c in self._cranes.values() if c.filter is not None}
+        self.plant.advance(t, self._vessel(t), payouts, statics)
         rehang = {}
         for c in self._cranes.values():
             model = self.plant.output(c.name)

@@ -235,8 +235,10 @@ class InputValidator:
     # ----------------------------------------------------------------------------------------
 
     @classmethod
-    def from_config(cls, cfg, limits: InputLimits | None = None, start_s: float | None = None):
-        """Build the validator of a :class:`~hoist_estimator.io.config.Config`.
+    def from_config(cls, cfg, limits: InputLimits | None = None, start_s: float | None = None,
+                    cranes=None):
+        """Build the validator of a :class:`~hoist_estimator.io.config.Config` (for the
+        cranes named in ``cranes``, default all; others count as unknown cranes).
 
         Sensor ids are ``(1, 2)`` (two pins per crane, thesis 3.1.2); the winch count follows
         the reeving arrangement; the rated pin force is
@@ -245,7 +247,7 @@ class InputValidator:
         from hoist_estimator.io.config import ARRANGEMENT_WINCHES
 
         g = cfg.gravity_m_per_s2
-        cranes = {
+        specs = {
             name: CraneInputSpec(
                 sensor_ids=(1, 2),
                 n_winches=len(ARRANGEMENT_WINCHES[c.reeving.arrangement]),
@@ -253,9 +255,9 @@ class InputValidator:
                     c.rated_capacity_t * 1000.0 * g, c.reeving.falls, c.pins.beta_rad
                 ),
             )
-            for name, c in cfg.cranes.items()
+            for name, c in cfg.cranes.items() if cranes is None or name in cranes
         }
-        return cls(cranes, cfg.alarms.sensor_stale_timeout_s, limits, start_s)
+        return cls(specs, cfg.alarms.sensor_stale_timeout_s, limits, start_s)
 
     @property
     def sources(self) -> tuple[Source, ...]:

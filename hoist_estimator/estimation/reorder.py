@@ -25,18 +25,22 @@ class ReorderBuffer:
         if latency_s < 0:
             raise ValueError("latency_s must be >= 0")
         self.latency_s = float(latency_s)
-        self._heap: list[tuple[float, int, Any]] = []
+        self._heap: list[tuple[float, tuple, int, Any]] = []
         self._seq = itertools.count()
         self._newest = float("-inf")
         self._released = float("-inf")
         self.late = 0
 
-    def push(self, t_s: float, item: Any) -> bool:
-        """Add a sample; False (and counted in ``late``) if it is older than one released."""
+    def push(self, t_s: float, item: Any, rank: tuple = ()) -> bool:
+        """Add a sample; False (and counted in ``late``) if it is older than one released.
+
+        Samples with equal stamps are released in ``rank`` order (then arrival order), so the
+        order of equal stamps does not depend on how they arrived.
+        """
         if t_s < self._released:
             self.late += 1
             return False
-        heapq.heappush(self._heap, (float(t_s), next(self._seq), item))
+        heapq.heappush(self._heap, (float(t_s), rank, next(self._seq), item))
         if t_s > self._newest:
             self._newest = float(t_s)
         return True
@@ -48,7 +52,7 @@ class ReorderBuffer:
         newest = self._newest if now_s is None else max(self._newest, float(now_s))
         limit = newest - self.latency_s
         while self._heap and self._heap[0][0] <= limit:
-            t, _, item = heapq.heappop(self._heap)
+            t, _, _, item = heapq.heappop(self._heap)
             self._released = t
             out.append((t, item))
         return out
@@ -57,7 +61,7 @@ class ReorderBuffer:
         """Everything still held, in stamp order (end of a replay)."""
         out = []
         while self._heap:
-            t, _, item = heapq.heappop(self._heap)
+            t, _, _, item = heapq.heappop(self._heap)
             self._released = t
             out.append((t, item))
         return out

@@ -47,6 +47,9 @@ class LevelFilterSettings:
         Random walk of b_i otherwise (slow slip in waves) [1/sqrt(s)].
     b_release_s : float
         Time after an operation during which b_i stays free [s].
+    b_sigma_max : float
+        Cap on the 1-sigma of each b_i [-]: the model predicts the friction step (~5 %); b_i
+        only absorbs the model's error in it, so a larger change must be the load.
     """
 
     q_rel_per_sqrt_s: float = 0.0001
@@ -57,6 +60,7 @@ class LevelFilterSettings:
     q_b_operating_per_sqrt_s: float = 0.005
     q_b_idle_per_sqrt_s: float = 0.0001
     b_release_s: float = 15.0
+    b_sigma_max: float = 0.01
 
 
 class CraneLoadFilter:
@@ -109,8 +113,9 @@ class CraneLoadFilter:
             qb = (self.s.q_b_operating_per_sqrt_s
                   if t_s - self._last_operating <= self.s.b_release_s
                   else self.s.q_b_idle_per_sqrt_s)
+            cap = self.s.b_sigma_max ** 2
             for i in range(1, self.n + 1):
-                self.P[i, i] += qb ** 2 * dt
+                self.P[i, i] = min(self.P[i, i] + qb ** 2 * dt, max(self.P[i, i], cap))
         self._t = t_s if self._t is None else max(self._t, t_s)
 
     def update(self, t_s: float, sensor_id: int, c: float, z: float, r: float,

@@ -42,6 +42,9 @@ class CraneOpsScenario:
         Seed of the sensor noise.
     t0_ns : int
         Epoch of t = 0 for the bag stamps.
+    extra_load_N : dict crane -> (t_s array, force array), optional
+        An additional downward force on the load [N] over time (linear between points):
+        e.g. water filling a module, or an overload ramp for alarm tests.
     """
 
     duration_s: float
@@ -50,6 +53,7 @@ class CraneOpsScenario:
     friction: FrictionParameters | None = None
     seed: int = 0
     t0_ns: int = 1_700_000_000_000_000_000
+    extra_load_N: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
 
 
@@ -90,10 +94,15 @@ def simulate_crane_ops(cfg: Config, scenario: CraneOpsScenario,
         load_kg = float(scenario.load_share_kg[name])
         model.settle_static(load_kg)
         payout, speed = payout_history(t, scenario.operations.get(name, []), topo.n_winches)
-        run = model.run(t, payout)
+        extra = np.zeros_like(t)
+        if name in scenario.extra_load_N:
+            te, fe = scenario.extra_load_N[name]
+            extra = np.interp(t, te, fe)
+        run = model.run(t, payout, hook_force_N=-extra)
         m_tot = model.suspended_mass_kg
-        hook = load_kg * run.fall_force_sum_N / m_tot
-        static = np.full_like(t, load_kg * cfg.gravity_m_per_s2)
+        # hook load = m_load (g + a) + F_extra with m_tot a = F_falls - m_tot g - F_extra
+        hook = load_kg * (run.fall_force_sum_N - extra) / m_tot + extra
+        static = load_kg * cfg.gravity_m_per_s2 + extra
         rec.truth.append(TruthStream(name, t, hook, static, run.measuring_wire_force_N,
                                      winch_mode(speed), run.n_stuck == topo.n_sheaves))
         sd = eff.sensor_dynamics

@@ -1,0 +1,219 @@
+"""``hoist-estimator replay``: a bag through the estimator, offline or live onto DDS."""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+NAME = "replay"
+HELP = "run the estimator over a bag (offline, deterministic) or play it live onto DDS"
+DESCRIPTION = """\
+Offline (default): read the sensor topics of BAG (/mru/motion, /crane/<c>/load_pin,
+/crane/<c>/state), run them in stamp order through the same Estimator the live node uses,
+write the estimates (/crane/<c>/hook_load) and alarms (/crane/<c>/alarm) into --out, and
+print a summary. When the bag holds simulator truth (/truth/crane/<c>/hook_load), the summary
+adds the errors of the estimate and of the PLC-style reading against it (the estimator never
+reads the truth). Deterministic: the same bag gives the same estimates.
+
+--live: publish the bag's sensor topics onto DDS at their recorded timing (x --rate) for a
+running node (`hoist-estimator node`), like `hoist-estimator play`.
+
+examples:
+  hoist-estimator replay lift_bag --out lift_estimates.mcap
+  hoist-estimator replay lift_bag --json
+  hoist-estimator replay lift_bag --plot lift.png
+  hoist-estimator replay lift_bag --live --rate 2
+
+JSON: {"bag", "duration_s", "ticks", "wall_s", "real_time_factor", "alarms": [...],
+"cranes": {<crane>: {"static_load_t" (final), "hook_load_mean_t", "plc_load_mean_t",
+"errors": {hook_load_rms_percent, plc_load_rms_percent, static_load_rms_N, ...} (with truth)}}}
+"""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("bag", metavar="BAG", help="rosbag2 folder, .mcap or .db3 file")
+    p.add_argument("--out", default=None, metavar="OUT",
+                   help="write estimates and alarms to this bag (mcap; a folder)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    p.add_argument("--config", default=None, metavar="YAML",
+                   help="configuration file (default: config/thialf_dual_4x20.yaml)")
+    p.add_argument("--plot", default=None, metavar="PNG",
+                   help="write a figure of the lift (truth, PLC reading, estimate)")
+    p.add_argument("--live", action="store_true",
+                   help="publish the sensor topics onto DDS instead (for a running node)")
+    p.add_argument("--rate", type=float, default=1.0, metavar="R",
+                   help="with --live: playback speed factor (default 1)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    from hoist_estimator.errors import InputError
+
+    if args.live:
+        if not (math.isfinite(args.rate) and args.rate > 0):
+            raise InputError(f"--rate must be > 0, got {args.rate}")
+        from hoist_estimator.cli.play import run as play_run
+        ns = argparse.Namespace(bag=args.bag, rate=args.rate, topics=None, clock=False,
+                                loop=False, delay=0.0, wait_subscribers=5.0, json=args.json)
+        return play_run(ns)
+    import time
+
+    from hoist_estimator.estimation.replay import replay, truth_errors
+    from hoist_estimator.io.config import load_config
+    from hoist_estimator.io.recording_bag import read_recording
+
+    cfg = load_config(args.config)
+    rec = read_recording(args.bag)
+    if args.out:
+        _check_out(args.out, args.overwrite)
+    tty = sys.stderr.isatty() and not args.json
+
+    def progress(frac: float) -> None:
+        if tty:
+            print(f"\r  replaying {100 * frac:5.1f} %", end="", file=sys.stderr, flush=True)
+
+    t0 = time.perf_counter()
+    result = replay(cfg, rec, progress=progress)
+    wall = time.perf_counter() - t0
+    if tty:
+        print(file=sys.stderr)
+    truth = None
+    try:
+        full = read_recording(args.bag, include_truth=True)
+        truth = full if full.truth else None
+    except Exception:  # truth is optional
+        truth = None
+    errors = truth_errors(result, truth) if truth is not None else {}
+    duration = max((p.t_s[-1] for p in rec.pins if p.t_s.size), default=0.0)
+    g = cfg.gravity_m_per_s2
+    summary = {"bag": str(args.bag), "duration_s": float(duration), "ticks": result.ticks,
+               "wall_s": wall, "real_time_factor": duration / wall if wall > 0 else None,
+               "alarms": [{"t_s": a.t_s, "crane": a.crane, "level": int(a.level),
+                           "code": a.code, "message": a.message} for a in result.alarms],
+               "cranes": {}}
+    for crane, est in result.estimates.items():
+        if not est["t_s"].size:
+            continue
+        summary["cranes"][crane] = {
+            "static_load_t": float(est["static_load_N"][-1] / g / 1000.0),
+            "hook_load_mean_t": float(est["hook_load_N"].mean() / g / 1000.0),
+            "plc_load_mean_t": float(_nanmean(est["plc_load_N"]) / g / 1000.0),
+            "errors": errors.get(crane, {}),
+        }
+    if args.out:
+        _write_estimates(args.out, result, rec.t0_ns, args.overwrite)
+    if args.plot:
+        _plot(args.plot, result, truth, g)
+    if args.json:
+        json.dump(summary, sys.stdout, indent=2)
+        print()
+    else:
+        _print(summary)
+    return 0
+
+
+def _nanmean(x):
+    import numpy as np
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if x.size else float("nan")
+
+
+def _check_out(path: str, overwrite: bool) -> None:
+    import os
+
+    from hoist_estimator.errors import InputError
+    if os.path.exists(path) and not overwrite:
+        raise InputError(f"{path} exists; use --overwrite to replace it")
+
+
+def _write_estimates(path: str, result, t0_ns: int, overwrite: bool) -> None:
+    from hoist_estimator.io.bags import BagWriter
+    from hoist_estimator.io.typestore import build_typestore, make_message
+
+    ts = build_typestore()
+    items = []
+    for crane, recs in result.records.items():
+        for e in recs:
+            items.append((e.t_s, 0, crane, e))
+    for a in result.alarms:
+        items.append((a.t_s, 1, a.crane, a))
+    items.sort(key=lambda x: (x[0], x[1]))
+    with BagWriter(path, storage="mcap", typestore=ts, overwrite=overwrite) as bag:
+        for crane in result.records:
+            bag.add_topic(f"/crane/{crane}/hook_load", "HookLoadEstimate", qos="reliable")
+            bag.add_topic(f"/crane/{crane}/alarm", "HookLoadAlarm", qos="transient_local")
+        last = {}
+        for t, kind, crane, item in items:
+            ns = t0_ns + int(round(t * 1e9))
+            key = (kind, crane)
+            ns = max(ns, last.get(key, ns - 1) + 1)
+            last[key] = ns
+            if kind == 0:
+                msg = make_message(
+                    ts, "HookLoadEstimate", ns, crane, crane=crane, hook_load=item.hook_load_N,
+                    hook_load_sigma=item.hook_load_sigma_N, static_load=item.static_load_N,
+                    dynamic_amplification=item.dynamic_amplification, plc_load=item.plc_load_N,
+                    corrected_load=item.corrected_load_N,
+                    pin_wire_force_corrected=list(item.pin_wire_force_corrected_N),
+                    correction_factor=item.correction_factor, winch_mode=int(item.winch_mode),
+                    sheaves_stuck=bool(item.sheaves_stuck), model_residual=item.model_residual_N)
+                bag.write(f"/crane/{crane}/hook_load", ns, msg)
+            else:
+                msg = make_message(ts, "HookLoadAlarm", ns, crane, crane=crane,
+                                   level=int(item.level), code=item.code, message=item.message,
+                                   value=float(item.value), limit=float(item.limit))
+                bag.write(f"/crane/{crane}/alarm", ns, msg)
+
+
+def _print(summary: dict) -> None:
+    rtf = summary["real_time_factor"]
+    print(f"{summary['bag']}: {summary['duration_s']:.0f} s replayed in {summary['wall_s']:.1f} s"
+          + (f" ({rtf:.0f}x real time)" if rtf else "") + f", {summary['ticks']} ticks")
+    for crane, c in summary["cranes"].items():
+        line = (f"  {crane}: static load {c['static_load_t']:.1f} t, mean hook load "
+                f"{c['hook_load_mean_t']:.1f} t, mean PLC reading {c['plc_load_mean_t']:.1f} t")
+        print(line)
+        e = c["errors"]
+        if e:
+            print(f"      vs truth: estimate RMS error {e['hook_load_rms_percent']:.2f} %, "
+                  f"PLC reading RMS error {e['plc_load_rms_percent']:.2f} %, dynamic std ratio "
+                  f"{e['dynamic_std_ratio']:.2f}")
+    print(f"  alarms: {len(summary['alarms'])}")
+    for a in summary["alarms"][:20]:
+        print(f"    t={a['t_s']:8.1f} s {a['crane']} {a['code']} level {a['level']}: {a['message']}")
+
+
+def _plot(path: str, result, truth, g: float) -> None:
+    import os
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cranes = list(result.estimates)
+    fig, axes = plt.subplots(len(cranes), 1, figsize=(12, 3.6 * len(cranes)), squeeze=False)
+    for ax, crane in zip(axes[:, 0], cranes):
+        e = result.estimates[crane]
+        t = e["t_s"]
+        if truth is not None:
+            try:
+                tr = truth.truth_of(crane)
+                ax.plot(tr.t_s, tr.hook_load_N / g / 1e3, color="k", lw=1.2, label="true hook load")
+            except KeyError:
+                pass
+        ax.plot(t, e["plc_load_N"] / g / 1e3, color="tab:red", lw=0.8, alpha=0.8,
+                label="PLC reading (constant C_f)")
+        ax.plot(t, e["hook_load_N"] / g / 1e3, color="tab:blue", lw=0.9, label="estimate")
+        ax.plot(t, e["static_load_N"] / g / 1e3, color="tab:green", lw=1.2, ls="--",
+                label="estimated static load")
+        ax.set_ylabel("hook load [t]")
+        ax.set_title(f"crane {crane}")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right", fontsize=8)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    tmp = f"{path}.tmp.png"
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    os.replace(tmp, path)
