@@ -306,9 +306,9 @@ class Estimator:
             return out
         payouts = {c.name: self._payout(c, t) for c in self._cranes.values()
                    if c.state is not None}
-        statics = {c.name: c.filter.f * c.falls - c.block_weight_N
-                   for c in self._cranes.values() if c.filter is not None}
-        self.plant.advance(t, self._vessel(t), payouts, statics)
+        # The model carries its own hung load; feeding the estimate back (static_load_N)
+        # closed a loop through the heave mode that went unstable in tests: left for later.
+        self.plant.advance(t, self._vessel(t), payouts, None)
         rehang = {}
         for c in self._cranes.values():
             model = self.plant.output(c.name)

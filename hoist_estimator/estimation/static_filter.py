@@ -1,19 +1,28 @@
-"""Kalman filter of a crane's static load and of the model's friction-correction error.
+"""Kalman filter of a crane's static load, with the friction-step attribution rule.
 
 State (per crane): ``x = [f, b_1, ..., b_n]`` with ``f`` [N] the static mean fall force and
-``b_i`` [-] the factor by which pin i's friction correction deviates from the model's:
-pin i's static wire force is ``w_i = c_i b_i f`` with ``c_i`` the model's live correction
-ratio (measuring-sheave force over mean fall force).
+``b_i`` [-] the factor by which pin i's friction correction deviates from the model's: pin i's
+static wire force is ``w_i = c_i b_i f`` with ``c_i`` the model's live correction ratio
+(measuring-sheave force over mean fall force). Measurements are scalar (one pin sample at a
+time), linearised about the current state (extended Kalman filter; bilinear in f and b_i).
 
-Why the b_i: the sheave-friction model predicts *that* a hoist lowers a dead-end pin by about
-5 % and a lower raises it, but stick-slip makes the exact level sensitive to details (the
-thesis's readings sit on levels a few tenths of a percent apart). In the free-hanging phase
-the load does not change across an operation, so a step the model mispredicts is a friction
-error, not a load change. The filter therefore lets b_i move (process noise) only while the
-winches move and shortly after, and f only slowly — unless the innovations show the load
-itself moving (load transfer, set down: ``inflate_sigma`` for ``inflate_after_s`` switches f
-to ``q_fast``). Measurements are scalar (one pin sample at a time), linearised about the
-current state (an extended Kalman filter; the model is bilinear in f and b_i).
+Why the b_i and the attribution rule: the sheave-friction model predicts *that* a hoist lowers
+a dead-end pin by about 5 % and a lower raises it, but stick-slip makes the exact level
+sensitive to details (readings sit on levels a few tenths of a percent apart), so after an
+operation the model's c_i is off by a few tenths of a percent. From the pins alone a friction
+error and a load change look the same. What separates them is physics and size:
+
+* while the winches move, f follows the pins quickly (``q_operating``): a load picked up
+  during a hoist (load transfer) or an overload shows at once; b_i are held;
+* ``settle_s`` after the operation, the net change of f across it is compared with
+  ``attribution_threshold``: smaller, it is the model's friction error (in the free-hanging
+  phase the load does not change across a hoist or lower), so f returns to its value before
+  the operation and the change goes into the b_i (w_i unchanged); larger, it is a real load
+  change and stays in f;
+* while idle, f moves slowly (``q_rel``) unless the innovations say the load moves
+  (``inflate_sigma`` for ``inflate_after_s`` switches to ``q_fast``). While every sheave
+  sticks a slowly growing load barely reaches a dead-end pin at all (only the falls
+  stretch); that is a limit of the sensors, not of the filter.
 """
 from __future__ import annotations
 
@@ -32,35 +41,32 @@ class LevelFilterSettings:
     Attributes
     ----------
     q_rel_per_sqrt_s : float
-        Random walk of f while steady, relative to f [1/sqrt(s)] (0.1 % over 100 s).
+        Random walk of f while idle and steady, relative to f [1/sqrt(s)] (0.1 % in 100 s).
     q_fast_rel_per_sqrt_s : float
-        Random walk of f while the load moves [1/sqrt(s)].
+        Random walk of f while the innovations show the load moving [1/sqrt(s)].
+    q_operating_rel_per_sqrt_s : float
+        Random walk of f while the winches move [1/sqrt(s)].
     inflate_sigma : float
         Normalised innovation that counts as "the load moves".
     inflate_after_s : float
         How long the innovation must stay beyond ``inflate_sigma`` [s].
     b_sigma0 : float
         Initial 1-sigma of each b_i [-].
-    q_b_operating_per_sqrt_s : float
-        Random walk of b_i while the winches move and for ``b_release_s`` after [1/sqrt(s)].
-    q_b_idle_per_sqrt_s : float
-        Random walk of b_i otherwise (slow slip in waves) [1/sqrt(s)].
-    b_release_s : float
-        Time after an operation during which b_i stays free [s].
-    b_sigma_max : float
-        Cap on the 1-sigma of each b_i [-]: the model predicts the friction step (~5 %); b_i
-        only absorbs the model's error in it, so a larger change must be the load.
+    settle_s : float
+        Time after an operation before the attribution decision [s].
+    attribution_threshold : float
+        Relative change of f across an operation below which it counts as the model's
+        friction error (moved into the b_i) [-].
     """
 
     q_rel_per_sqrt_s: float = 0.0001
     q_fast_rel_per_sqrt_s: float = 0.02
+    q_operating_rel_per_sqrt_s: float = 0.02
     inflate_sigma: float = 4.0
     inflate_after_s: float = 2.0
     b_sigma0: float = 0.003
-    q_b_operating_per_sqrt_s: float = 0.005
-    q_b_idle_per_sqrt_s: float = 0.0001
-    b_release_s: float = 15.0
-    b_sigma_max: float = 0.01
+    settle_s: float = 12.0
+    attribution_threshold: float = 0.015
 
 
 class CraneLoadFilter:
@@ -85,8 +91,12 @@ class CraneLoadFilter:
         self.P = np.diag([f_sigma0 ** 2] + [settings.b_sigma0 ** 2] * self.n)
         self._t: float | None = None
         self._beyond_since: float | None = None
-        self._last_operating = -math.inf
+        self._operating = False
+        self._op_end: float | None = None
+        self._f_pre: float | None = None
+        self._p_pre: float | None = None
         self.fast = False
+        self.attributions: list[tuple[float, float, bool]] = []
 
     @property
     def f(self) -> float:
@@ -104,19 +114,39 @@ class CraneLoadFilter:
 
     def predict(self, t_s: float, operating: bool) -> None:
         """Propagate to ``t_s`` [s]; ``operating``: the winches move now."""
-        if operating:
-            self._last_operating = t_s
+        if operating and not self._operating:
+            if self._f_pre is None:  # a new operation (not one resumed before the decision)
+                self._f_pre, self._p_pre = self.f, self.f_var
+            self._op_end = None
+        if not operating and self._operating:
+            self._op_end = t_s
+        self._operating = operating
         if self._t is not None and t_s > self._t:
             dt = t_s - self._t
-            q = self.s.q_fast_rel_per_sqrt_s if self.fast else self.s.q_rel_per_sqrt_s
+            if operating:
+                q = self.s.q_operating_rel_per_sqrt_s
+            else:
+                q = self.s.q_fast_rel_per_sqrt_s if self.fast else self.s.q_rel_per_sqrt_s
             self.P[0, 0] += (q * abs(self.x[0])) ** 2 * dt
-            qb = (self.s.q_b_operating_per_sqrt_s
-                  if t_s - self._last_operating <= self.s.b_release_s
-                  else self.s.q_b_idle_per_sqrt_s)
-            cap = self.s.b_sigma_max ** 2
-            for i in range(1, self.n + 1):
-                self.P[i, i] = min(self.P[i, i] + qb ** 2 * dt, max(self.P[i, i], cap))
         self._t = t_s if self._t is None else max(self._t, t_s)
+        if (self._op_end is not None and self._f_pre is not None
+                and t_s - self._op_end >= self.s.settle_s):
+            self._attribute(t_s)
+
+    def _attribute(self, t_s: float) -> None:
+        change = (self.f - self._f_pre) / self._f_pre
+        friction = abs(change) < self.s.attribution_threshold
+        if friction:
+            ratio = self.f / self._f_pre
+            self.x[1:] *= ratio          # w_i = c_i b_i f unchanged
+            self.x[0] = self._f_pre
+            var_b = self.P[1:, 1:].diagonal().copy()
+            self.P[:] = 0.0
+            self.P[0, 0] = self._p_pre
+            for i in range(1, self.n + 1):
+                self.P[i, i] = var_b[i - 1] + self.s.b_sigma0 ** 2
+        self.attributions.append((t_s, change, friction))
+        self._f_pre = self._p_pre = self._op_end = None
 
     def update(self, t_s: float, sensor_id: int, c: float, z: float, r: float,
                operating: bool = False) -> float:
@@ -128,7 +158,8 @@ class CraneLoadFilter:
         h = c * self.x[i] * self.x[0]
         H = np.zeros(1 + self.n)
         H[0] = c * self.x[i]
-        H[i] = c * self.x[0]
+        if not operating:
+            H[i] = c * self.x[0]     # b_i are held while the winches move
         PH = self.P @ H
         S = float(H @ PH) + r
         nu = z - h
