@@ -56,8 +56,11 @@ $(STAMP): requirements.txt setup.py CMakeLists.txt package.xml $(wildcard msg/*.
 test: setup
 	$(PY) -m pytest $(PYTEST_ARGS)
 
+DEMO_BAG ?= data/sample_lift
+DEMO_RATE ?= 4
+
 demo: setup
-	@echo "make demo is delivered with the live node (issue #5); see README.md."; exit 1
+	$(PY) -m hoist_estimator.ros.demo $(DEMO_BAG) --rate $(DEMO_RATE) --out demo_output
 
 bench: setup
 	$(PY) benchmarks/bench_reeving.py

@@ -124,6 +124,8 @@ class HookLoadEstimatorNode:
             msg.slew_angle, msg.hoist_length, tuple(msg.winch_payout), tuple(msg.winch_speed)))
 
     def _push(self, sample) -> None:
+        if self._last_input_s is None:
+            self.log.info(f"first input {type(sample).__name__} at {sample.t_s:.3f} s")
         self.est.push(sample)
         if math.isfinite(sample.t_s):
             if self._last_input_s is None or sample.t_s > self._last_input_s:

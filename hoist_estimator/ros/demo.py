@@ -1,0 +1,184 @@
+"""``make demo``: the live node fed by a bundled lift bag, estimates shown as they arrive.
+
+1. starts ``hoist-estimator node`` in its own process (its own ROS domain, localhost only);
+2. plays the bag's sensor topics onto DDS at their recorded timing (x ``--rate``);
+3. prints one line per crane every ``--every`` seconds of bag time from the estimates the node
+   publishes (true load from the bag's ``/truth`` for comparison; the node never sees it);
+4. ends with a summary table (true weight, PLC-style reading error, estimator error) and a
+   PNG plot of the lift.
+
+    python -m hoist_estimator.ros.demo data/sample_lift --rate 4 --out demo_output
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hoist_estimator.msg import HookLoadAlarm, HookLoadEstimate
+from hoist_estimator.ros.qos import alarm_qos, estimate_qos
+from hoist_estimator.ros.session import own_node
+
+G = 9.81
+
+
+def _parse(argv):
+    p = argparse.ArgumentParser(prog="python -m hoist_estimator.ros.demo", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("bag", help="bag with the sensor topics (and /truth for the comparison)")
+    p.add_argument("--rate", type=float, default=4.0, help="playback speed (default 4)")
+    p.add_argument("--every", type=float, default=5.0,
+                   help="print a line every this many seconds of bag time (default 5)")
+    p.add_argument("--out", default="demo_output", help="folder for the plot (default demo_output)")
+    return p.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = _parse(argv)
+    from hoist_estimator.io.recording_bag import read_recording
+
+    bag = Path(args.bag)
+    rec = read_recording(bag, include_truth=True)
+    cranes = rec.cranes
+    env = dict(os.environ)
+    env.setdefault("ROS_DOMAIN_ID", str(40 + os.getpid() % 50))
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")})
+    exe = [sys.executable, "-m", "hoist_estimator.cli"]
+    print(f"hoist_estimator demo: {bag} ({rec.pins[0].t_s[-1]:.0f} s, cranes "
+          f"{', '.join(cranes)}), played at x{args.rate:g}")
+    node = subprocess.Popen(exe + ["node"], env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    got: dict[str, list] = {c: [] for c in cranes}
+    alarms: list = []
+    lock = threading.Lock()
+    stop = threading.Event()
+
+    def listen():
+        with own_node("hoist_demo_display") as n:
+            for c in cranes:
+                n.create_subscription(HookLoadEstimate, f"/crane/{c}/hook_load",
+                                      lambda m, c=c: _keep(got[c], m), estimate_qos())
+                n.create_subscription(HookLoadAlarm, f"/crane/{c}/alarm",
+                                      lambda m: alarms.append(m), alarm_qos())
+            from rclpy.executors import SingleThreadedExecutor
+            ex = SingleThreadedExecutor(context=n.context)
+            ex.add_node(n)
+            while not stop.is_set():
+                ex.spin_once(timeout_sec=0.05)
+
+    def _keep(lst, m):
+        t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+        with lock:
+            lst.append((t, m.hook_load, m.static_load, m.plc_load, m.correction_factor,
+                        m.winch_mode, m.sheaves_stuck))
+
+    listener = threading.Thread(target=listen, daemon=True)
+    listener.start()
+    time.sleep(2.0)  # node and display discover each other
+    player = subprocess.Popen(exe + ["play", str(bag), "--rate", str(args.rate),
+                                     "--wait-subscribers", "5"], env=env,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    t0 = rec.t0_ns / 1e9
+    next_print = args.every
+    modes = {0: "idle", 1: "hoisting", 2: "lowering"}
+    print(f"{'time':>7s} {'crane':5s} {'true':>8s} {'estimate':>9s} {'PLC':>8s} {'C_f':>6s} "
+          f" winch     sheaves   [t]")
+    try:
+        while player.poll() is None:
+            time.sleep(0.1)
+            with lock:
+                latest = {c: v[-1] for c, v in got.items() if v}
+            if not latest:
+                continue
+            t_bag = max(v[0] for v in latest.values()) - t0
+            if t_bag >= next_print:
+                for c, v in latest.items():
+                    tr = rec.truth_of(c)
+                    true = np.interp(v[0] - t0, tr.t_s, tr.hook_load_N)
+                    print(f"{v[0] - t0:7.1f} {c:5s} {true / G / 1e3:8.1f} {v[1] / G / 1e3:9.1f} "
+                          f"{v[3] / G / 1e3:8.1f} {v[4]:6.3f}  {modes.get(v[5], '?'):9s} "
+                          f"{'stuck' if v[6] else 'slipping'}", flush=True)
+                next_print += args.every
+        time.sleep(1.0)
+    finally:
+        stop.set()
+        node.send_signal(signal.SIGINT)
+        try:
+            node.wait(10)
+        except subprocess.TimeoutExpired:
+            node.kill()
+        if player.poll() is None:
+            player.kill()
+    listener.join(5)
+    if not any(got.values()):
+        print("demo: no estimates received from the node", file=sys.stderr)
+        print(node.stderr.read()[-2000:] if node.stderr else "", file=sys.stderr)
+        return 1
+    return _summary(rec, got, alarms, Path(args.out))
+
+
+def _summary(rec, got, alarms, out: Path) -> int:
+    t0 = rec.t0_ns / 1e9
+    print("\nsummary (errors against the simulator's truth, after the first 10 s)")
+    print(f"  {'crane':5s} {'true weight':>12s} {'PLC error RMS':>14s} {'PLC worst':>10s} "
+          f"{'estimate RMS':>13s} {'estimate worst':>15s} {'estimates':>10s}")
+    arrays = {}
+    for c, rows in got.items():
+        a = np.array(rows)
+        if not a.size:
+            continue
+        t = a[:, 0] - t0
+        tr = rec.truth_of(c)
+        true = np.interp(t, tr.t_s, tr.hook_load_N)
+        keep = t > 10.0
+        e_est = (a[keep, 1] - true[keep]) / true[keep] * 100
+        e_plc = (a[keep, 3] - true[keep]) / true[keep] * 100
+        arrays[c] = (t, a, true, tr)
+        print(f"  {c:5s} {np.median(tr.static_load_N) / G / 1e3:10.1f} t "
+              f"{np.sqrt(np.mean(e_plc ** 2)):12.2f} % {np.max(np.abs(e_plc)):8.2f} % "
+              f"{np.sqrt(np.mean(e_est ** 2)):11.2f} % {np.max(np.abs(e_est)):13.2f} % "
+              f"{len(rows):10d}")
+    raised = [m for m in alarms if m.level > 0]
+    print(f"  alarms raised: {len(raised)}" + "".join(
+        f"\n    {m.crane} {m.code}: {m.message}" for m in raised[:10]))
+    out.mkdir(parents=True, exist_ok=True)
+    png = out / "lift.png"
+    _plot(arrays, png)
+    print(f"  plot: {png}")
+    return 0
+
+
+def _plot(arrays, png: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(arrays), 1, figsize=(12, 3.8 * len(arrays)), squeeze=False)
+    for ax, (c, (t, a, true, tr)) in zip(axes[:, 0], arrays.items()):
+        ax.plot(tr.t_s, tr.hook_load_N / G / 1e3, "k", lw=1.2, label="true hook load")
+        ax.plot(t, a[:, 3] / G / 1e3, color="tab:red", lw=0.8, label="PLC reading (constant C_f)")
+        ax.plot(t, a[:, 1] / G / 1e3, color="tab:blue", lw=0.9, label="estimate (live node)")
+        ax.plot(t, a[:, 2] / G / 1e3, color="tab:green", ls="--", lw=1.2,
+                label="estimated static load")
+        ax.set_title(f"crane {c}")
+        ax.set_ylabel("hook load [t]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right", fontsize=8)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    tmp = png.with_suffix(".tmp.png")
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    os.replace(tmp, png)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
