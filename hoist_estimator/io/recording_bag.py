@@ -5,7 +5,7 @@ message per sensor sample), ``/crane/<c>/state`` (CraneState), and the simulator
 truth ``/truth/crane/<c>/hook_load`` (HookLoadEstimate with ``hook_load``, ``static_load``,
 ``pin_wire_force_corrected`` (= the noise-free wire forces), ``winch_mode`` and
 ``sheaves_stuck`` filled). Bag time = header stamp = ``t0_ns + round(t_s * 1e9)``; reading
-converts back to float seconds since the first sensor message's stamp epoch ``t0_ns``.
+converts back to float seconds since ``t0_ns``, the whole second of the first sensor stamp.
 """
 from __future__ import annotations
 
@@ -159,14 +159,15 @@ def _decimated_truth(rec: Recording, rate_hz: float) -> Recording:
 
 def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
                    start_s: float | None = None) -> Recording:
-    """Read a lift bag into a Recording (header stamps; time 0 = the first sensor stamp).
+    """Read a lift bag into a Recording (header stamps; time 0 = the whole second of the first
+    sensor stamp).
 
     Parameters
     ----------
     path : bag directory or .mcap / .db3 file
     include_truth : also read ``/truth/...`` (tests and reports only; the estimator and the
         diagnosis never do)
-    start_s : drop everything before this many seconds after the first stamp
+    start_s : drop everything stamped before this time [s since ``t0_ns``]
 
     Raises
     ------
@@ -204,7 +205,9 @@ def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
                  msg.sheaves_stuck))
     firsts = [v[0][0] for v in pins.values() if v] + ([mru["t"][0]] if mru["t"] else []) + \
         [v[0][0] for v in states.values() if v]
-    t0 = min(firsts)
+    # epoch: the whole second of the first stamp (the live node uses the same rule, so live
+    # and offline runs compute with identical float times)
+    t0 = (min(firsts) // 1_000_000_000) * 1_000_000_000
     cut = -np.inf if start_s is None else float(start_s)
 
     def sec(ns_list):

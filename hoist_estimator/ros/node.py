@@ -23,8 +23,9 @@ diagnostics_period_s (float, 1.0 s)
 use_sim_time (bool, false)
     Standard ROS parameter; the staleness clock then follows /clock.
 
-Stamps: every input is used at its header stamp; every output carries the stamp of the tick
-it belongs to, strictly increasing per topic. A callback never raises: bad input becomes an
+Stamps: every input is used at its header stamp (float seconds since the whole second of the
+first stamp, see :class:`Epoch`); every output carries the stamp of the tick it belongs to,
+strictly increasing per topic. A callback never raises: bad input becomes an
 INPUT_INVALID alarm and a diagnostic, and the estimate continues.
 """
 from __future__ import annotations
@@ -45,18 +46,31 @@ from hoist_estimator.estimation.records import CraneStateSample, MruSample, PinS
 from hoist_estimator.msg import CraneState, HookLoadAlarm, HookLoadEstimate, LoadPin, VesselMotion
 from hoist_estimator.ros.qos import alarm_qos, diagnostics_qos, estimate_qos, sensor_qos
 
-__all__ = ["HookLoadEstimatorNode", "stamp_to_s", "s_to_stamp"]
+__all__ = ["HookLoadEstimatorNode", "Epoch"]
 
 
-def stamp_to_s(stamp: Any) -> float:
-    """builtin_interfaces/Time -> float seconds (the one place ROS time becomes a float)."""
-    return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
+class Epoch:
+    """ROS time <-> the estimator's float seconds, in one place.
 
+    The estimator works in float seconds since an epoch: the whole second of the first stamp
+    received (as :func:`hoist_estimator.io.recording_bag.read_recording` does offline), so the
+    float times, and with them the estimates, are the same live and offline. Conversions go
+    through integer nanoseconds.
+    """
 
-def s_to_stamp(t_s: float) -> Time:
-    """float seconds -> builtin_interfaces/Time (nanoseconds rounded)."""
-    ns = int(round(t_s * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    def __init__(self) -> None:
+        self.ns: int | None = None
+
+    def to_s(self, stamp: Any) -> float:
+        """builtin_interfaces/Time -> float seconds since the epoch (set by the first call)."""
+        ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+        if self.ns is None:
+            self.ns = (ns // 1_000_000_000) * 1_000_000_000
+        return (ns - self.ns) / 1e9
+
+    def to_ns(self, t_s: float) -> int:
+        """float seconds since the epoch -> integer nanoseconds of ROS time."""
+        return (self.ns or 0) + int(round(t_s * 1e9))
 
 
 def _f(x: float) -> float:
@@ -85,6 +99,7 @@ class HookLoadEstimatorNode:
         self._last_stamp: dict[str, int] = {}
         self._last_input_s = None
         self._last_input_wall = None
+        self.epoch = Epoch()
         self.published = 0
         self._subs = [node.create_subscription(VesselMotion, "/mru/motion", self._on_mru,
                                                sensor_qos())]
@@ -111,16 +126,16 @@ class HookLoadEstimatorNode:
 
     def _on_mru(self, msg) -> None:
         self._guard(self._push, MruSample(
-            stamp_to_s(msg.header.stamp), msg.heave, msg.roll, msg.pitch, msg.heave_rate,
+            self.epoch.to_s(msg.header.stamp), msg.heave, msg.roll, msg.pitch, msg.heave_rate,
             msg.roll_rate, msg.pitch_rate, msg.heave_accel, msg.roll_accel, msg.pitch_accel))
 
     def _on_pin(self, msg, topic_crane: str) -> None:
-        self._guard(self._push, PinSample(stamp_to_s(msg.header.stamp), msg.crane or topic_crane,
+        self._guard(self._push, PinSample(self.epoch.to_s(msg.header.stamp), msg.crane or topic_crane,
                                           int(msg.sensor_id), msg.pin_force))
 
     def _on_state(self, msg, topic_crane: str) -> None:
         self._guard(self._push, CraneStateSample(
-            stamp_to_s(msg.header.stamp), msg.crane or topic_crane, msg.boom_angle,
+            self.epoch.to_s(msg.header.stamp), msg.crane or topic_crane, msg.boom_angle,
             msg.slew_angle, msg.hoist_length, tuple(msg.winch_payout), tuple(msg.winch_speed)))
 
     def _push(self, sample) -> None:
@@ -150,7 +165,7 @@ class HookLoadEstimatorNode:
 
     # ------------------------------------------------------------------ outputs
     def _stamp(self, key: str, t_s: float) -> Time:
-        ns = int(round(t_s * 1e9))
+        ns = self.epoch.to_ns(t_s)
         last = self._last_stamp.get(key)
         if last is not None and ns <= last:
             ns = last + 1
