@@ -4,7 +4,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 
 import numpy as np
@@ -43,7 +42,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--payout", type=float, default=1.0, metavar="M",
                    help="wire paid in (hoist) or out (lower) by EACH winch [m] (default 1.0)")
     p.add_argument("--speed", type=float, default=0.1, metavar="V",
-                   help="winch speed [m/s] (default 0.1: 1 m in 10 s as thesis 4.6)")
+                   help="winch speed [m/s] (default 0.1: 1 m in 10 s as thesis 4.6, with 1 s "
+                        "cosine speed ramps at start and stop)")
     p.add_argument("--hold", type=float, default=60.0, metavar="S",
                    help="rest after the operation before reading [s] (default 60)")
     p.add_argument("--mu-kin", type=float, default=None, metavar="X",
@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
     from hoist_estimator.io.config import load_config
     from hoist_estimator.models import (crane_config, friction_parameters,
                                         parse_reeving_name, reeving_geometry, reeving_model)
-    from hoist_estimator.physics.sheave_chain import SolverSettings
+    from hoist_estimator.physics.sheave_chain import SolverSettings, payout_ramp_m
     from hoist_estimator.physics.statics import equivalent_stiffness_N_per_m
 
     for name, value, lo in (("--load-t", args.load_t, 0.0), ("--payout", args.payout, 0.0),
@@ -103,13 +103,15 @@ def run(args: argparse.Namespace) -> int:
     before = model.measuring_wire_force_N()
 
     sign = {"none": 0.0, "hoist": -1.0, "lower": 1.0}[args.operation]
-    t_op = args.payout / args.speed if sign else 0.0
+    ramp_s = min(1.0, args.payout / args.speed) if sign else 0.0
+    t_op = args.payout / args.speed + ramp_s if sign else 0.0
     dt_out = 0.05
     t = np.arange(0.0, 1.0 + t_op + args.hold + 1e-9, dt_out)
     if t.size < 2:
         t = np.array([0.0, dt_out])
-    ramp = np.clip((t - 1.0) / t_op, 0.0, 1.0) if t_op > 0 else np.zeros_like(t)
-    payout = sign * args.payout * ramp[:, None] * np.ones((1, topo.n_winches))
+    one = (payout_ramp_m(t, 1.0, sign * args.payout, args.speed, ramp_s) if sign
+           else np.zeros_like(t))
+    payout = one[:, None] * np.ones((1, topo.n_winches))
     show = sys.stderr.isatty() and not args.json
     if show:
         print(f"simulating {t[-1]:.0f} s of {topo.n_sheaves} sheaves ...", file=sys.stderr)
@@ -170,9 +172,9 @@ def _print_table(out: dict) -> None:
 
 
 def _plot(path: str, result, out: dict, topo) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from hoist_estimator.io.figures import pyplot, save_figure
+
+    plt = pyplot()
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.5))
     for i in range(result.measuring_wire_force_N.shape[1]):
@@ -192,7 +194,4 @@ def _plot(path: str, result, out: dict, topo) -> None:
     ax2.legend()
     ax2.grid(alpha=0.3)
     fig.tight_layout()
-    tmp = f"{path}.tmp.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=110)

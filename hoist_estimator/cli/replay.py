@@ -185,11 +185,9 @@ def _print(summary: dict) -> None:
 
 
 def _plot(path: str, result, truth, g: float) -> None:
-    import os
+    from hoist_estimator.io.figures import pyplot, save_figure
 
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     cranes = list(result.estimates)
     fig, axes = plt.subplots(len(cranes), 1, figsize=(12, 3.6 * len(cranes)), squeeze=False)
@@ -213,7 +211,4 @@ def _plot(path: str, result, truth, g: float) -> None:
         ax.legend(loc="lower right", fontsize=8)
     axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
-    tmp = f"{path}.tmp.png"
-    fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=100)

@@ -157,9 +157,9 @@ def _summary(rec, got, alarms, out: Path) -> int:
 
 
 def _plot(arrays, png: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from hoist_estimator.io.figures import pyplot, save_figure
+
+    plt = pyplot()
 
     fig, axes = plt.subplots(len(arrays), 1, figsize=(12, 3.8 * len(arrays)), squeeze=False)
     for ax, (c, (t, a, true, tr)) in zip(axes[:, 0], arrays.items()):
@@ -174,10 +174,7 @@ def _plot(arrays, png: Path) -> None:
         ax.legend(loc="lower right", fontsize=8)
     axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
-    tmp = png.with_suffix(".tmp.png")
-    fig.savefig(tmp, dpi=100)
-    plt.close(fig)
-    os.replace(tmp, png)
+    save_figure(fig, png, dpi=100)
 
 
 if __name__ == "__main__":

@@ -26,16 +26,21 @@ class WinchOperation:
         Wire paid out by each winch [m]: negative hoists (pays in), positive lowers.
     speed_m_s : float
         Winch speed magnitude [m/s] (> 0).
+    ramp_s : float
+        Duration of the cosine speed ramps at start and stop [s] (thesis 4.6 scenario: 1 s;
+        0 gives speed steps, which make the block's heave mode ring).
     """
 
     t_start_s: float
     payout_m: float
     speed_m_s: float = 0.1
+    ramp_s: float = 1.0
 
     @property
     def duration_s(self) -> float:
-        """Duration of the movement [s]."""
-        return abs(self.payout_m) / self.speed_m_s
+        """Duration of the movement [s] (the ramps add ``ramp_s`` in all)."""
+        return abs(self.payout_m) / self.speed_m_s + min(self.ramp_s,
+                                                          abs(self.payout_m) / self.speed_m_s)
 
     @property
     def t_end_s(self) -> float:
@@ -62,15 +67,15 @@ def payout_history(t_s: np.ndarray, operations: list[WinchOperation], n_winches:
     for a, b in zip(ops, ops[1:]):
         if b.t_start_s < a.t_end_s:
             raise InputError(f"operations overlap: {a.t_start_s:g} s and {b.t_start_s:g} s")
+    from hoist_estimator.physics.sheave_chain import payout_ramp_m
+
     p = np.zeros_like(t)
-    v = np.zeros_like(t)
     for op in ops:
         if not op.speed_m_s > 0:
             raise InputError(f"winch speed must be > 0, got {op.speed_m_s}")
-        frac = np.clip((t - op.t_start_s) / op.duration_s, 0.0, 1.0)
-        p += op.payout_m * frac
-        moving = (t >= op.t_start_s) & (t < op.t_end_s)
-        v[moving] += np.sign(op.payout_m) * op.speed_m_s
+        ramp = min(op.ramp_s, abs(op.payout_m) / op.speed_m_s)
+        p += payout_ramp_m(t, op.t_start_s, op.payout_m, op.speed_m_s, ramp)
+    v = np.gradient(p, t) if t.size > 1 else np.zeros_like(t)
     return (np.repeat(p[:, None], n_winches, axis=1), np.repeat(v[:, None], n_winches, axis=1))
 
 

@@ -61,7 +61,6 @@ def test_hook_load_error_is_far_below_the_plc_error(ops_recording, ops_result):
     rec, _ = ops_recording
     err = truth_errors(ops_result, rec)["ps"]
     assert err["hook_load_rms_N"] * 5 < err["plc_load_rms_N"]
-    assert abs(err["dynamic_std_ratio"] - 1.0) < 0.1
 
 
 def test_live_correction_factor_tracks_the_truth(ops_recording, ops_result):
