@@ -13,6 +13,10 @@ gravity_m_per_s2: 9.81
 
 vessel:
   name: thialf                     # label only
+  mass_kg: 1.4e8                   # chosen: Thialf at operating draught displaces ~137 000 t; the
+                                   # vessel motion is prescribed, so only M_pp of eq. 5.5 uses it
+  radii_of_gyration_m: [30.0, 60.0, 62.0]  # chosen: about x, y, z through the CoG: ~0.34 B,
+                                   # 0.30 L, 0.31 L (LOA 201.6 m, beam 88.4 m), typical of a semi-sub
 
 # Hoist wire: Thialf 6xK36WS IWRC (thesis Table 2.1).
 wire:
@@ -61,6 +65,21 @@ cranes:
       rate_hz: 10.0                # chosen: load-pin sampling rate
       noise_std_N: 2000.0          # chosen: white noise on each pin force (~0.3 % of 735 kN)
     state_rate_hz: 10.0            # chosen: crane-state (boom, hoist length, winches) rate
+    # Boom and rigging in the vessel frame (origin at the vessel CoG, x forward, y to port, z up;
+    # thesis 5.2.2; Tables K, 5.1-5.3 are missing). The boom angle is reeving.boom_angle_rad.
+    boom:
+      hinge_m: [-80.0, 30.0, 30.0] # chosen: Thialf's cranes stand at the stern corners (LOA
+                                   # 201.6 m, beam 88.4 m), the boom foot ~10 m above the deck
+      slew_rad: 3.37446            # chosen: 193.3 deg from +x: aft and 13.3 deg inward, so that the
+                                   # PS tip is at y = +15 m and the two tips are 30 m apart
+      length_m: 130.0              # chosen: hinge to tip of a 7100 t crane's main boom
+      mass_kg: 1.5e6               # chosen: order of magnitude of a 130 m lattice boom
+      cog_fraction: 0.45           # chosen: CoG at 0.45 L from the hinge (heavier foot)
+      width_m: 12.0                # chosen: section width/depth, for the boom's inertia
+    rigging:
+      hook_offset_m: 5.0           # chosen: hook below the block's sheave axle (block ~10 m high)
+      sling_half_spread_m: [12.0, 5.0]  # chosen: lift points at (+-12, +-5) m around the hook,
+                                   # the long side along x (the load's 30 m side)
   sb:
     rated_capacity_t: 7100
     block_mass_kg: 236000
@@ -88,13 +107,45 @@ cranes:
       rate_hz: 10.0
       noise_std_N: 2000.0
     state_rate_hz: 10.0
+    boom:
+      hinge_m: [-80.0, -30.0, 30.0]  # chosen: PS mirrored about the centre line
+      slew_rad: 2.90872            # chosen: 166.7 deg, PS mirrored (tip at y = -15 m)
+      length_m: 130.0
+      mass_kg: 1.5e6
+      cog_fraction: 0.45
+      width_m: 12.0
+    rigging:
+      hook_offset_m: 5.0
+      sling_half_spread_m: [12.0, 5.0]
 
 load:
   mass_t: 6000.0                   # chosen: topside for the dual lift (thesis projects 3476-10200 t)
   rigging_mass_t: 150.0            # chosen: slings, shackles, spreader
+  box_m: [30.0, 40.0, 20.0]        # chosen: the load's inertia is that of a uniform box of these
+                                   # sides along x, y, z (a 6000 t topside module)
+  cog_offset_m: 0.0                # chosen: dual lift, CoG on the midpoint between the hooks (equal
+                                   # split); + moves it along the hook line towards the first crane
+  lift_point_height_m: 10.0        # chosen: lift points on top of the box, 10 m above its CoG
+  sling_height_m: 25.0             # chosen: hook 25 m above the lift points (slings ~27 deg)
+  sling_ea_N: 5.0e9                # chosen: cable-laid grommet, two legs of ~0.025 m2 metallic area
+                                   # at ~100 GPa (thesis App. A: each sling an in-line spring EA/L)
 
 mru:
   rate_hz: 10.0                    # thesis 6.3 / DESIGN: MRU motion at 10 Hz
+
+# Coupled lift model (thesis 5.1-5.4): the linear multibody model stepped by Newmark, each
+# crane's hoist wire replaced by the sheave-chain reeving (force pair, eq. 5.13-5.15).
+dynamics:
+  time_step_s: 0.01                # chosen: Newmark step of the multibody model (unconditionally
+                                   # stable; the load's heave on the hoist wires is ~0.9 s)
+  reeving_time_step_s: 0.002       # chosen: sheave-chain sub-step within each coupling step; the
+                                   # friction radius above was tuned at 2 ms
+  hoist_tangent_fraction: 1.0      # chosen: k_t = this x the reeving's frictionless k_eq stays in the
+                                   # implicit matrices, only F_reeving - T0 - k_t dL - b_t dL' is
+                                   # explicit (stable within ~30 % of the true stiffness)
+  sling_damping_ratio: 0.015       # thesis 5.3: LiftDyn's uniform 1.5 % of critical
+  boom_damping_ratio: 0.015        # thesis 5.3: 1.5 % (boom on its boom wires, boom_flexibility)
+  pendulum_damping_ratio: 0.015    # thesis 5.3: 1.5 % for the swing modes (lateral dashpots)
 
 # Switchable model features (stable names, DESIGN.md). `enabled` lists those the model runs with;
 # every effect's parameters are always given, so switching one on needs no other edit.
@@ -125,6 +176,8 @@ effects:
     boom_wire_ea_N: 2.0e8          # chosen: boom (luffing) wire, same rope as the hoist wire
     boom_wire_length_m: 3650.0     # thesis Table 2.1: installed boom wire length (2 x 3650 m)
     boom_wire_parts: 24            # chosen: parallel parts in the luffing reeving
+    boom_wire_arm_m: 55.0          # chosen: lever arm of the boom-wire line about the hinge (A-frame
+                                   # top ~60 m above the hinge, boom at 60 deg)
 
 alarms:
   overload_fraction: 1.0           # OVERLOAD when hook load > fraction x rated capacity

@@ -28,6 +28,8 @@ SUBCOMMANDS = (
     "replay",
     "echo",
     "play",
+    "simulate",
+    "modes",
 )
 
 PROG = "hoist-estimator"

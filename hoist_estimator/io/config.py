@@ -41,6 +41,9 @@ __all__ = [
     "VesselConfig",
     "WireConfig",
     "CraneConfig",
+    "BoomConfig",
+    "RiggingConfig",
+    "DynamicsConfig",
     "ReevingConfig",
     "SheaveConfig",
     "PinsConfig",
@@ -199,6 +202,10 @@ class VesselConfig:
 
     name: str = _rule(non_empty)
     """Label of the vessel [-], e.g. ``thialf``; no physics depends on it."""
+    mass_kg: float = _rule(positive)
+    """Displaced mass of the vessel [kg] (its motion is prescribed: only M_pp of eq. 5.5)."""
+    radii_of_gyration_m: tuple[float, float, float] = _rule(positive)
+    """Radii of gyration about the x (roll), y (pitch), z (yaw) axes through the CoG [m]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -318,8 +325,40 @@ class PinsConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class BoomConfig:
+    """The crane boom in the vessel frame (multibody lift, thesis 5.2.2; REP-103 axes at the
+    vessel CoG: x forward, y to port, z up). The boom angle is ``reeving.boom_angle_rad``."""
+
+    hinge_m: tuple[float, float, float]
+    """Boom hinge (foot) position relative to the vessel CoG [m]."""
+    slew_rad: float = _rule(
+        interval(-2 * math.pi, 2 * math.pi, lo_closed=True, hi_closed=True, lo_label="-2 pi",
+                 hi_label="2 pi", hint=" (radians from +x towards +y)")
+    )
+    """Horizontal direction of the boom, from +x (forward) counter-clockwise about +z [rad]."""
+    length_m: float = _rule(positive)
+    """Hinge to boom tip (main fall axle) [m]."""
+    mass_kg: float = _rule(positive)
+    """Mass of the boom [kg]."""
+    cog_fraction: float = _rule(interval(0.0, 1.0))
+    """Position of the boom's CoG from the hinge, as a fraction of its length [-]."""
+    width_m: float = _rule(positive)
+    """Width/depth of the boom's section, for its rotational inertia [m]."""
+
+
+@dataclass(frozen=True, slots=True)
+class RiggingConfig:
+    """Hook and slings of one crane (thesis App. A)."""
+
+    hook_offset_m: float = _rule(positive)
+    """Hook (sling attachment) below the block centre (sheave axle) [m]."""
+    sling_half_spread_m: tuple[float, float] = _rule(positive)
+    """Lift points at (+-sx, +-sy) around the hook in plan, global x and y [m]."""
+
+
+@dataclass(frozen=True, slots=True)
 class CraneConfig:
-    """One crane: capacity, main block, reeving, sheaves, load pins."""
+    """One crane: capacity, main block, reeving, sheaves, load pins, boom, rigging."""
 
     rated_capacity_t: float = _rule(positive)
     """Rated hoist capacity with this reeving [t] (1 t = 1000 kg)."""
@@ -333,6 +372,10 @@ class CraneConfig:
     """Load pins of this crane."""
     state_rate_hz: float = _rule(positive)
     """Publishing rate of the crane state (boom, hoist length, winches) [Hz]."""
+    boom: BoomConfig
+    """Boom geometry and mass (multibody lift)."""
+    rigging: RiggingConfig
+    """Hook offset and sling spread of this crane's rigging."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -343,6 +386,17 @@ class LoadConfig:
     """Mass of the lifted object [t]."""
     rigging_mass_t: float = _rule(non_negative)
     """Mass of slings, shackles and spreader [t]."""
+    box_m: tuple[float, float, float] = _rule(positive)
+    """Sides of the uniform box along x, y, z whose inertia the load has [m]."""
+    cog_offset_m: float
+    """Dual lift: CoG offset from the midpoint between the hooks, along the hook line towards
+    the first crane [m] (0: equal split); ignored for a single lift (CoG under the hook)."""
+    lift_point_height_m: float = _rule(non_negative)
+    """Height of the lift points (sling ends on the load) above the load's CoG [m]."""
+    sling_height_m: float = _rule(positive)
+    """Height of the hook above the lift points [m]."""
+    sling_ea_N: float = _rule(positive)
+    """Axial stiffness E*A of one sling or grommet [N] (k = EA / L, thesis App. A)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -351,6 +405,35 @@ class MruConfig:
 
     rate_hz: float = _rule(positive)
     """Output rate of the vessel motion [Hz]."""
+
+
+@dataclass(frozen=True, slots=True)
+class DynamicsConfig:
+    """Time stepping and damping of the coupled lift model (thesis 5.1-5.4)."""
+
+    time_step_s: float = _rule(interval(0.0, 0.05, hi_closed=True))
+    """Newmark step of the multibody model and of the coupling [s]."""
+    reeving_time_step_s: float = _rule(positive)
+    """Largest internal step of the sheave-chain reeving within one coupling step [s]."""
+    hoist_tangent_fraction: float = _rule(
+        interval(0.7, 1.3, lo_closed=True, hi_closed=True,
+                 hint=" (the explicit hoist correction needs k_t within ~30 % of k_eq)")
+    )
+    """Tangent hoist stiffness kept implicit, as a fraction of the reeving's k_eq [-]."""
+    sling_damping_ratio: float = _rule(interval(0.0, 1.0, lo_closed=True))
+    """Damping ratio of the block bouncing on its slings [-]."""
+    boom_damping_ratio: float = _rule(interval(0.0, 1.0, lo_closed=True))
+    """Damping ratio of the boom rotating on its boom wires (effect boom_flexibility) [-]."""
+    pendulum_damping_ratio: float = _rule(interval(0.0, 1.0, lo_closed=True))
+    """Damping ratio given to the pendulum (swing) modes by lateral dashpots [-]."""
+
+    def _validate(self) -> Problems:
+        if self.reeving_time_step_s > self.time_step_s:
+            yield (
+                "reeving_time_step_s",
+                f"must not exceed time_step_s {self.time_step_s!r}, "
+                f"got {self.reeving_time_step_s!r}",
+            )
 
 
 @dataclass(frozen=True, slots=True)
@@ -434,6 +517,8 @@ class BoomFlexibilityConfig:
     """Installed length of the boom wire [m] (thesis Table 2.1)."""
     boom_wire_parts: int = _rule(positive)
     """Parallel parts in the luffing reeving [-]."""
+    boom_wire_arm_m: float = _rule(positive)
+    """Lever arm of the boom-wire line about the boom hinge [m]."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -521,6 +606,8 @@ class Config:
     """The lifted load."""
     mru: MruConfig
     """The motion reference unit."""
+    dynamics: DynamicsConfig
+    """Time stepping and damping of the coupled lift model."""
     effects: EffectsConfig
     """Switchable model features."""
     alarms: AlarmsConfig

@@ -107,6 +107,19 @@ def test_default_config_loads_with_expected_values(default_cfg: Config) -> None:
     assert cfg.effects.nonlinear_wire_stiffness.ea_poly_N == (1.2e8, 3.2e10, -3.2e12)
     assert cfg.effects.boom_flexibility.boom_wire_parts == 24
     assert cfg.alarms.daf_design == 1.10
+    # lift geometry and dynamics of the coupled model (issue #4)
+    assert cfg.vessel.radii_of_gyration_m == (30.0, 60.0, 62.0)
+    ps, sb = cfg.cranes["ps"], cfg.cranes["sb"]
+    assert ps.boom.hinge_m == (-80.0, 30.0, 30.0) and sb.boom.hinge_m == (-80.0, -30.0, 30.0)
+    assert ps.boom.slew_rad + sb.boom.slew_rad == pytest.approx(2 * math.pi)  # mirrored
+    # the tips 30 m apart across the centre line (boom 130 m at 60 deg: 65 m horizontal)
+    radius = ps.boom.length_m * math.cos(ps.reeving.boom_angle_rad)
+    tip_y = ps.boom.hinge_m[1] + radius * math.sin(ps.boom.slew_rad)
+    assert tip_y == pytest.approx(15.0, abs=0.01)
+    assert ps.rigging.sling_half_spread_m == (12.0, 5.0)
+    assert cfg.load.box_m == (30.0, 40.0, 20.0) and cfg.load.cog_offset_m == 0.0
+    assert cfg.dynamics.time_step_s == 0.01 and cfg.dynamics.reeving_time_step_s == 0.002
+    assert cfg.effects.boom_flexibility.boom_wire_arm_m == 55.0
 
 
 def test_default_config_path_is_the_repo_file() -> None:
@@ -148,7 +161,7 @@ def test_config_is_frozen(default_cfg: Config) -> None:
 def test_every_schema_field_has_a_docstring() -> None:
     tree = ast.parse(inspect.getsource(config_module))
     classes = [n for n in tree.body if isinstance(n, ast.ClassDef) and n.name.endswith("Config")]
-    assert len(classes) == 18
+    assert len(classes) == 21
     for cls in classes:
         assert ast.get_docstring(cls), cls.name
         body = cls.body
@@ -291,6 +304,33 @@ BAD_CASES = [
     ("boom_parts", "effects.boom_flexibility.boom_wire_parts", 0, None, "must be > 0"),
     ("time_constant", "effects.sensor_dynamics.time_constant_s", -0.5, None, "must be >= 0"),
     ("latch_time", "alarms.latch_time_s", -1.0, None, "must be >= 0"),
+    # lift geometry and dynamics (issue #4): one or more bad values per new section
+    ("vessel_mass", "vessel.mass_kg", 0.0, None, "must be > 0"),
+    ("vessel_gyration", "vessel.radii_of_gyration_m[1]", -60.0, None, "must be > 0"),
+    ("vessel_gyration_len", "vessel.radii_of_gyration_m", [30.0, 60.0], None, "3 values"),
+    ("boom_hinge_len", "cranes.ps.boom.hinge_m", [1.0, 2.0], None, "3 values"),
+    ("boom_slew_degrees", "cranes.ps.boom.slew_rad", 193.3, None, "radians from +x"),
+    ("boom_length", "cranes.sb.boom.length_m", 0.0, None, "must be > 0"),
+    ("boom_mass", "cranes.ps.boom.mass_kg", -1.0, None, "must be > 0"),
+    ("boom_cog", "cranes.ps.boom.cog_fraction", 1.0, None, "must be in (0, 1)"),
+    ("boom_width", "cranes.ps.boom.width_m", 0.0, None, "must be > 0"),
+    ("boom_missing", "cranes.sb.boom", DELETE, None, "missing key"),
+    ("hook_offset", "cranes.ps.rigging.hook_offset_m", -5.0, None, "must be > 0"),
+    ("sling_spread", "cranes.sb.rigging.sling_half_spread_m[0]", 0.0, None, "must be > 0"),
+    ("load_box", "load.box_m[2]", 0.0, None, "must be > 0"),
+    ("load_cog_text", "load.cog_offset_m", "centre", None, "must be a number"),
+    ("lift_point_height", "load.lift_point_height_m", -1.0, None, "must be >= 0"),
+    ("sling_height", "load.sling_height_m", 0.0, None, "must be > 0"),
+    ("sling_ea", "load.sling_ea_N", -5.0e9, None, "must be > 0"),
+    ("dyn_step_zero", "dynamics.time_step_s", 0.0, None, "must be in (0, 0.05]"),
+    ("dyn_step_large", "dynamics.time_step_s", 0.1, None, "must be in (0, 0.05]"),
+    ("dyn_reeving_step", "dynamics.reeving_time_step_s", 0.02, None, "time_step_s 0.01"),
+    ("dyn_tangent", "dynamics.hoist_tangent_fraction", 0.3, None, "within ~30 %"),
+    ("dyn_sling_zeta", "dynamics.sling_damping_ratio", 1.0, None, "must be in [0, 1)"),
+    ("dyn_boom_zeta", "dynamics.boom_damping_ratio", -0.01, None, "must be in [0, 1)"),
+    ("dyn_pendulum_zeta", "dynamics.pendulum_damping_ratio", 2.0, None, "[0, 1)"),
+    ("dyn_missing", "dynamics", DELETE, None, "missing key"),
+    ("boom_wire_arm", "effects.boom_flexibility.boom_wire_arm_m", 0.0, None, "must be > 0"),
 ]
 
 

@@ -1,0 +1,426 @@
+"""Lift scenarios on the coupled model: a sea state, the crane operations, the sensors.
+
+Three scenarios (thesis 1.2, 3.1.3; the lift phases of a heavy lift):
+
+``free_hanging``
+    The load hangs on the hook(s) while the vessel moves in the sea state.
+``crane_ops``
+    Free hanging with several hoists and lowers (all winches of every crane together,
+    :func:`~hoist_estimator.simulation.schedule.alternating_operations`).
+``full_lift``
+    Free floating (the load on the barge: the hook carries block and rigging only), load
+    transfer (the winches hoist while the barge's support force on the load ramps from the
+    load's weight to zero), free hanging with hoist and lower operations, set down (the reverse
+    ramp) and free floating again. The barge is an external upward force on the load
+    (:class:`~hoist_estimator.physics.coupled.CoupledLift`); the payout that goes with the
+    support (the wire stretch the load's weight takes) is chosen so that the load stays at its
+    height quasi-statically while the support changes, as a load resting on a barge does.
+
+The vessel motion is JONSWAP (Hs, Tp, gamma, heading; DNV-RP-C205) through the parametric
+semi-submersible RAOs (:mod:`hoist_estimator.waves.rao`) on the coupling time grid, faded in
+over ``ramp_s`` with a C2 window (``w = 10 s^3 - 15 s^4 + 6 s^5``, s = t / ramp: motion, rate
+and acceleration start at 0; those of the windowed motion are exact), so the model starts at
+rest in its static equilibrium. The seed fixes the wave phases and the
+sensor noise (two independent streams), so the same inputs give the same recording.
+
+Sensors (config): load pins at ``pins.rate_hz`` with ``noise_std_N`` and the effects
+``sensor_dynamics`` and ``pin_calibration``; crane state at ``state_rate_hz``; MRU at
+``mru.rate_hz``. The truth is the hook load (slings on the hook), the static load carried
+(quasi-static, with the support), the noise-free measuring-sheave wire forces, winch mode and
+whether all sheaves stick.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hoist_estimator.errors import InputError
+from hoist_estimator.io.config import Config
+from hoist_estimator.models import coupled_lift, parse_cranes
+from hoist_estimator.physics.coupled import CoupledLift, CoupledRun, quasi_static_free
+from hoist_estimator.physics.friction import FrictionParameters
+from hoist_estimator.simulation.recording import (CraneStateStream, MruStream, PinStream,
+                                                  Recording, TruthStream)
+from hoist_estimator.simulation.schedule import (WinchOperation, alternating_operations,
+                                                 payout_history, winch_mode)
+from hoist_estimator.simulation.sensors import pin_measurement, sample
+from hoist_estimator.waves.rao import MotionRAO, SemiSubRAO, vessel_motion_from_waves
+from hoist_estimator.waves.spectrum import jonswap
+from hoist_estimator.waves.synthesis import frequency_grid_for_duration, wave_components
+
+__all__ = [
+    "SCENARIOS",
+    "SeaState",
+    "LiftScenario",
+    "vessel_motion",
+    "full_lift_phases",
+    "simulate_lift",
+]
+
+#: Scenario names of ``hoist-estimator simulate --scenario``.
+SCENARIOS = ("free_hanging", "crane_ops", "full_lift")
+
+_OMEGA_BAND = (0.2, 3.0)  # rad/s: wave periods 2.1-31 s (JONSWAP energy outside is negligible)
+
+
+@dataclass(frozen=True)
+class SeaState:
+    """A short-crested-free (long-crested) JONSWAP sea state (DNV-RP-C205 3.5.5).
+
+    Attributes
+    ----------
+    hs_m : float
+        Significant wave height Hs [m] (0: calm).
+    tp_s : float
+        Peak period Tp [s].
+    gamma : float
+        Peak-enhancement factor [-] (1: Pierson-Moskowitz, 3.3: mean JONSWAP).
+    heading_rad : float
+        Wave heading [rad]: direction the waves travel towards, from the bow counter-clockwise
+        (pi: head seas, pi/2: beam seas, waves travelling to port).
+    """
+
+    hs_m: float = 2.0
+    tp_s: float = 10.0
+    gamma: float = 3.3
+    heading_rad: float = math.radians(150.0)
+
+    def __post_init__(self) -> None:
+        for name in ("hs_m", "tp_s", "gamma", "heading_rad"):
+            if not math.isfinite(getattr(self, name)):
+                raise InputError(f"{name} must be finite, got {getattr(self, name)!r}")
+        if self.hs_m < 0:
+            raise InputError(f"Hs must be >= 0 m, got {self.hs_m}")
+        if not 2.0 <= self.tp_s <= 30.0:
+            raise InputError(f"Tp must be in [2, 30] s, got {self.tp_s}")
+        if not 1.0 <= self.gamma <= 10.0:
+            raise InputError(f"gamma must be in [1, 10], got {self.gamma}")
+
+
+@dataclass(frozen=True)
+class LiftScenario:
+    """What to simulate.
+
+    Attributes
+    ----------
+    name : {"free_hanging", "crane_ops", "full_lift"}
+    duration_s : float
+        Length of the recording [s].
+    sea : SeaState
+    cranes : tuple of str or None
+        One crane (single lift) or two (dual lift); None: the config's first two.
+    seed : int
+        Seed of the wave phases and the sensor noise.
+    ramp_s : float
+        Fade-in of the vessel motion [s] (C2 polynomial window).
+    operation_payout_m, operation_speed_m_s, operation_interval_s : float
+        Hoists/lowers of ``crane_ops`` and the free-hanging phase of ``full_lift``: payout per
+        winch [m], winch speed [m/s], start-to-start interval [s].
+    friction : FrictionParameters or None
+        Friction law of the truth (None: the config's).
+    spring_element : bool
+        Hoist wires as the linear k_eq springs (thesis 6.4) instead of the reevings.
+    record_rate_hz : float
+        Rate of the model outputs the sensors sample from [Hz] (a divisor of 1 / dt).
+    t0_ns : int
+        Epoch of t = 0 for the bag stamps.
+    """
+
+    name: str = "free_hanging"
+    duration_s: float = 600.0
+    sea: SeaState = field(default_factory=SeaState)
+    cranes: tuple[str, ...] | None = None
+    seed: int = 0
+    ramp_s: float = 30.0
+    operation_payout_m: float = 1.0
+    operation_speed_m_s: float = 0.1
+    operation_interval_s: float = 60.0
+    friction: FrictionParameters | None = None
+    spring_element: bool = False
+    record_rate_hz: float = 50.0
+    t0_ns: int = 1_700_000_000_000_000_000
+
+    def __post_init__(self) -> None:
+        if self.name not in SCENARIOS:
+            raise InputError(f"unknown scenario {self.name!r}; use one of {', '.join(SCENARIOS)}")
+        if not (math.isfinite(self.duration_s) and self.duration_s > 0):
+            raise InputError(f"duration must be > 0 s, got {self.duration_s}")
+        if self.name == "full_lift" and self.duration_s < 120.0:
+            raise InputError(f"full_lift needs a duration of at least 120 s, got "
+                             f"{self.duration_s:g}")
+        if not (math.isfinite(self.ramp_s) and self.ramp_s >= 0):
+            raise InputError(f"ramp must be >= 0 s, got {self.ramp_s}")
+        if not (self.operation_payout_m > 0 and self.operation_speed_m_s > 0
+                and self.operation_interval_s * self.operation_speed_m_s
+                > self.operation_payout_m):
+            raise InputError("operations need payout > 0, speed > 0 and an interval longer "
+                             "than one operation")
+        if not self.record_rate_hz > 0:
+            raise InputError(f"record rate must be > 0 Hz, got {self.record_rate_hz}")
+
+
+# ---------------------------------------------------------------------------------------------
+# vessel motion
+# ---------------------------------------------------------------------------------------------
+
+
+def vessel_motion(sea: SeaState, duration_s: float, dt_s: float, rng: np.random.Generator,
+                  ramp_s: float = 30.0, rao: MotionRAO | None = None) -> np.ndarray:
+    """Prescribed vessel motion ``[z, roll, pitch, rates, accelerations]`` from a sea state.
+
+    JONSWAP on the frequency grid of the record (d_omega = 2 pi / duration, thesis 6.1),
+    random phases from ``rng``, heave/roll/pitch by the RAOs (amplitude and phase), exact
+    rates and accelerations, faded in by ``w(s) = 10 s^3 - 15 s^4 + 6 s^5``, s = t / ramp
+    (w, w', w'' vanish at the start; ``x_w = w x``, ``x_w' = w' x + w x'``,
+    ``x_w'' = w'' x + 2 w' x' + w x''``).
+
+    Parameters
+    ----------
+    sea : SeaState
+    duration_s, dt_s : float
+        Record length and sample interval [s]; ``round(duration / dt) + 1`` samples.
+    rng : numpy.random.Generator
+    ramp_s : float
+        Fade-in [s] (0: none).
+    rao : MotionRAO, optional
+        Default :class:`~hoist_estimator.waves.rao.SemiSubRAO`.
+
+    Returns
+    -------
+    ndarray, shape (nt, 9) [m, rad, m/s, rad/s, m/s^2, rad/s^2]
+    """
+    nt = int(round(duration_s / dt_s)) + 1
+    out = np.zeros((nt, 9))
+    if sea.hs_m == 0.0:
+        return out
+    w, dw = frequency_grid_for_duration(max(duration_s, 10.0 * sea.tp_s), *_OMEGA_BAND)
+    comp = wave_components(w, jonswap(w, sea.hs_m, sea.tp_s, sea.gamma), dw, rng)
+    m = vessel_motion_from_waves(comp, sea.heading_rad, dt_s, nt, rao or SemiSubRAO())
+    x = np.column_stack([m.heave, m.roll, m.pitch])
+    v = np.column_stack([m.heave_rate, m.roll_rate, m.pitch_rate])
+    a = np.column_stack([m.heave_accel, m.roll_accel, m.pitch_accel])
+    if ramp_s > 0:
+        t = np.arange(nt) * dt_s
+        s = np.clip(t / ramp_s, 0.0, 1.0)[:, None]
+        win = s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s)
+        win1 = 30.0 * s * s * (1.0 - s) ** 2 / ramp_s
+        win2 = 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s) / ramp_s ** 2
+        x, v, a = win * x, win1 * x + win * v, win2 * x + 2.0 * win1 * v + win * a
+    out[:, 0:3], out[:, 3:6], out[:, 6:9] = x, v, a
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# phases of a full lift
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Phases:
+    """Times [s] of the full-lift phases (see :func:`full_lift_phases`)."""
+
+    transfer_start_s: float
+    transfer_end_s: float
+    set_down_start_s: float
+    set_down_end_s: float
+
+
+def full_lift_phases(duration_s: float) -> _Phases:
+    """Phase times of ``full_lift`` [s], scaled with the duration (600 s reference):
+    free floating 60 s, load transfer 90 s, free hanging with operations, set down 90 s,
+    free floating 60 s."""
+    f = duration_s / 600.0
+    return _Phases(60.0 * f, 150.0 * f, duration_s - 150.0 * f, duration_s - 60.0 * f)
+
+
+def _transfer_payout(cl: CoupledLift) -> np.ndarray:
+    """Payout per winch [m] per crane that keeps the load in place when the support takes the
+    load's whole weight (linear quasi-statics; see the module docstring), shape (n_cranes,).
+
+    The payout lengthens each circuit's rope: a hoist-length change ``delta = payout x
+    winches / falls`` that the lift sees as the force pair ``-k delta`` per crane. Solved so
+    that the load under each hook does not move vertically when support and payout change
+    together.
+    """
+    lift = cl.lift
+    lin = lift.linear
+    n_c = cl.n_cranes
+    w_load = cl.lift.geometry.load_mass_kg * lin.gravity_m_per_s2
+    x_s = quasi_static_free(lin, cl._e_sup * w_load)
+    g = lift.hoist_force_matrix()               # (n_f, 2 n_c)
+    k = lift.hoist_group_stiffness_N_per_m      # (n_c, 2)
+    cols = []
+    for c in range(n_c):
+        dc = np.zeros(2 * n_c)
+        dc[2 * c:2 * c + 2] = -k[c]            # unit hoist-length change of crane c
+        cols.append(quasi_static_free(lin, g @ dc))
+    # vertical displacement of the load at the points under the hooks
+    i = lin.body_names.index("load")
+    t = lin.joint_matrix[6 * i:6 * i + 6][:, lin.free]
+    cog = lin.bodies[i].cog_m
+    rows = []
+    for c in range(n_c):
+        tip = lift.geometry.cranes[c].tip_m
+        r = np.array([tip[0] - cog[0], tip[1] - cog[1], 0.0])
+        rows.append(t[2] + r[1] * t[3] - r[0] * t[4])
+    rows = np.array(rows)                       # (n_c, n_f)
+    a = rows @ np.column_stack(cols)            # (n_c, n_c)
+    delta = np.linalg.solve(a, -rows @ x_s)
+    out = np.zeros(n_c)
+    for c, r in enumerate(cl.reevings):
+        topo = r.topology
+        out[c] = delta[c] * topo.falls / topo.n_winches
+    return out
+
+
+def _smooth_step(t: np.ndarray, t_a: float, t_b: float) -> np.ndarray:
+    """0 before t_a, 1 after t_b, linear in between."""
+    return np.clip((t - t_a) / (t_b - t_a), 0.0, 1.0)
+
+
+def _step_rate(t: np.ndarray, t_a: float, t_b: float) -> np.ndarray:
+    """Time derivative of :func:`_smooth_step` [1/s] (the value in force on [t_a, t_b))."""
+    return np.where((t >= t_a) & (t < t_b), 1.0 / (t_b - t_a), 0.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# the simulation
+# ---------------------------------------------------------------------------------------------
+
+
+def _operations(sc: LiftScenario, t_first: float, t_last: float) -> list[WinchOperation]:
+    if t_last <= t_first:
+        return []
+    ops = alternating_operations(t_first, sc.operation_interval_s, t_last,
+                                 payout_m=sc.operation_payout_m, speed_m_s=sc.operation_speed_m_s)
+    return ops
+
+
+def simulate_lift(cfg: Config, scenario: LiftScenario,
+                  progress: Callable[[float], None] | None = None,
+                  ) -> tuple[Recording, CoupledRun]:
+    """Run a scenario on the coupled model and sample it with the configured sensors.
+
+    Parameters
+    ----------
+    cfg : Config
+        With the truth's effects in ``effects.enabled`` (see
+        :func:`~hoist_estimator.models.parse_effects`).
+    scenario : LiftScenario
+    progress : callable, optional
+        ``progress(fraction)`` while the model runs.
+
+    Returns
+    -------
+    recording : Recording
+        Sensor streams and truth (write it with
+        :func:`~hoist_estimator.io.recording_bag.write_recording`).
+    run : CoupledRun
+        The model outputs at ``record_rate_hz`` (for tests and studies).
+    """
+    sc = scenario
+    cranes = parse_cranes(cfg, sc.cranes)
+    cl = coupled_lift(cfg, cranes, spring_element=sc.spring_element, friction=sc.friction)
+    dt = cl.dt_s
+    every = max(1, int(round(1.0 / (sc.record_rate_hz * dt))))
+    seeds = np.random.SeedSequence(int(sc.seed)).spawn(2)
+    wave_rng, noise_rng = (np.random.default_rng(s) for s in seeds)
+    presc = vessel_motion(sc.sea, sc.duration_s, dt, wave_rng, sc.ramp_s)
+    nt = presc.shape[0]
+    t = np.arange(nt) * dt
+    n_c = cl.n_cranes
+    n_w = cl.reevings[0].topology.n_winches
+    g = cfg.gravity_m_per_s2
+    w_load = cfg.load.mass_t * 1000.0 * g
+    payout = np.zeros((nt, n_c, n_w))
+    speed = np.zeros((nt, n_c, n_w))          # winch speed in force at each time [m/s]
+    support = np.zeros(nt)
+    ops: list[WinchOperation] = []
+    phases = None
+    if sc.name == "crane_ops":
+        ops = _operations(sc, max(sc.ramp_s, 0.1 * sc.duration_s), sc.duration_s)
+    elif sc.name == "full_lift":
+        phases = full_lift_phases(sc.duration_s)
+        gap = 0.1 * (phases.set_down_start_s - phases.transfer_end_s)
+        ops = _operations(sc, phases.transfer_end_s + gap, phases.set_down_start_s - gap)
+        p0 = _transfer_payout(cl)
+        lift_frac = _smooth_step(t, phases.transfer_start_s, phases.transfer_end_s) \
+            - _smooth_step(t, phases.set_down_start_s, phases.set_down_end_s)
+        support = w_load * (1.0 - lift_frac)
+        payout += (p0[None, :] * (1.0 - lift_frac)[:, None])[:, :, None]
+        rate = _step_rate(t, phases.transfer_start_s, phases.transfer_end_s) \
+            - _step_rate(t, phases.set_down_start_s, phases.set_down_end_s)
+        speed -= (p0[None, :] * rate[:, None])[:, :, None]
+        # pre-roll (not recorded): vessel at rest, support and payout ramped up from the free-
+        # hanging equilibrium over 20 s and held 10 s, so the recording starts at rest
+        n_pre = int(round(30.0 / dt)) + 1
+        tp = np.arange(n_pre) * dt
+        f_pre = np.clip(tp / 20.0, 0.0, 1.0)
+        pay_pre = (p0[None, :] * f_pre[:, None])[:, :, None] * np.ones((1, 1, n_w))
+        cl.run(np.zeros((n_pre, 9)), pay_pre, w_load * f_pre, record_every=n_pre)
+    if ops:
+        p_ops, v_ops = payout_history(t, ops, n_w)
+        payout += p_ops[:, None, :]
+        speed += v_ops[:, None, :]
+    run = cl.run(presc, payout, support, record_every=every, progress=progress)
+    rec = _recording(cfg, sc, cl, run, t, presc, payout, speed, support, every, noise_rng)
+    rec.meta.update({"scenario": sc.name, "seed": int(sc.seed), "hs_m": sc.sea.hs_m,
+                     "tp_s": sc.sea.tp_s, "gamma": sc.sea.gamma,
+                     "heading_deg": math.degrees(sc.sea.heading_rad), "cranes": list(cranes),
+                     "effects": list(cfg.effects.enabled), "spring_element": sc.spring_element,
+                     "duration_s": sc.duration_s})
+    if phases is not None:
+        rec.meta["phases_s"] = {"transfer": [phases.transfer_start_s, phases.transfer_end_s],
+                                "set_down": [phases.set_down_start_s, phases.set_down_end_s]}
+    if ops:
+        rec.meta["operations"] = [[op.t_start_s, op.payout_m, op.speed_m_s] for op in ops]
+    return rec, run
+
+
+def _recording(cfg: Config, sc: LiftScenario, cl: CoupledLift, run: CoupledRun, t: np.ndarray,
+               presc: np.ndarray, payout: np.ndarray, speed: np.ndarray, support: np.ndarray,
+               every: int, rng: np.random.Generator) -> Recording:
+    rec = Recording(t0_ns=sc.t0_ns)
+    # MRU: the prescribed (true) motion sampled at its rate
+    ts, xs = sample(t, presc, cfg.mru.rate_hz)
+    rec.mru = MruStream(ts, *(xs[:, j].copy() for j in range(9)))
+    tr = run.t_s
+    eff = cfg.effects
+    sd, pc = eff.sensor_dynamics, eff.pin_calibration
+    share = cl.support_response()
+    sup_r = support[::every][:tr.size]
+    pay_r = payout[::every][:tr.size]
+    for c, name in enumerate(cl.crane_names):
+        crane = cfg.cranes[name]
+        topo = cl.reevings[c].topology
+        static = cl.static_hook_load_N()[c] + share[c] * sup_r
+        spd_r = speed[::every][:tr.size, c]
+        rec.truth.append(TruthStream(
+            name, tr, run.hook_load_N[:, c].copy(), static, run.measuring_wire_force_N[:, c],
+            winch_mode(spd_r), run.n_stuck[:, c] == topo.n_sheaves))
+        for i in range(cl.n_sensors):
+            sid = i + 1
+            miscal = eff.is_enabled("pin_calibration") and pc.sensor_id == sid
+            dyn = eff.is_enabled("sensor_dynamics")
+            tp, yp = pin_measurement(
+                tr, run.pin_force_N[:, c, i], rate_hz=crane.pins.rate_hz,
+                noise_std_N=crane.pins.noise_std_N, rng=rng,
+                time_constant_s=sd.time_constant_s if dyn else 0.0,
+                latency_s=sd.latency_s if dyn else 0.0,
+                scale=pc.scale if miscal else 1.0, offset_N=pc.offset_N if miscal else 0.0)
+            rec.pins.append(PinStream(name, sid, tp, yp))
+        tsr, pay_s = sample(tr, pay_r[:, c], crane.state_rate_hz)
+        # speed is piecewise constant: the value in force at each sample, not a blend
+        idx = np.clip(np.searchsorted(t, tsr + 1e-9, side="right") - 1, 0, t.size - 1)
+        spd_s = speed[idx, c]
+        boom = np.full(tsr.size, crane.reeving.boom_angle_rad)
+        alpha = f"boom_{name}.alpha"
+        if alpha in run.free_names:
+            boom = boom + np.interp(tsr, tr, run.motion(alpha))
+        hoist_len = crane.reeving.hoist_length_m + pay_s.sum(axis=1) / topo.falls
+        rec.states.append(CraneStateStream(name, tsr, boom, np.full(tsr.size, crane.boom.slew_rad),
+                                           hoist_len, pay_s, spd_s))
+    return rec
