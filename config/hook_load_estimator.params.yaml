@@ -7,8 +7,10 @@ hook_load_estimator:
     config_file: ""
     # Cranes to estimate; [""] = every crane of the config.
     cranes: [""]
-    # [ADVANCED] Model run beside the crane: "reeving" (the sheave-friction reeving per crane).
-    plant: reeving
+    # [ADVANCED] Model run beside the crane: "coupled" (each crane's sheave-friction reeving
+    # coupled to the vessel/boom/block/load model, the measured vessel motion imposed) or
+    # "reeving" (each crane's reeving alone, vessel at rest).
+    plant: coupled
     # [ADVANCED] Inputs are applied in header-stamp order once a newer stamp is this far
     # ahead [s]; larger tolerates more network reordering, adds that much latency.
     reorder_latency_s: 0.25

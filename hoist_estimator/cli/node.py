@@ -7,7 +7,8 @@ NAME = "node"
 HELP = "run the live hook-load estimator node (rclpy)"
 DESCRIPTION = """\
 Subscribe to /mru/motion, /crane/<c>/load_pin and /crane/<c>/state (SensorDataQoS), step the
-reeving model beside the crane, and publish /crane/<c>/hook_load (HookLoadEstimate),
+coupled model (reevings + vessel/boom/block/load, measured vessel motion imposed) beside
+the crane, and publish /crane/<c>/hook_load (HookLoadEstimate),
 /crane/<c>/alarm (HookLoadAlarm, latched) and /diagnostics. The same node is installed for
 `ros2 run hoist_estimator hook_load_estimator`.
 

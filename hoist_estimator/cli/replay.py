@@ -38,6 +38,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
     p.add_argument("--config", default=None, metavar="YAML",
                    help="configuration file (default: config/thialf_dual_4x20.yaml)")
+    p.add_argument("--plant", choices=("coupled", "reeving"), default="coupled",
+                   help="model run beside the crane: coupled (vessel motion imposed, default) "
+                        "or reeving (each crane's reeving alone, vessel at rest)")
     p.add_argument("--plot", default=None, metavar="PNG",
                    help="write a figure of the lift (truth, PLC reading, estimate)")
     p.add_argument("--live", action="store_true",
@@ -59,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
         return play_run(ns)
     import time
 
+    from hoist_estimator.estimation.coupled_plant import make_plant
     from hoist_estimator.estimation.replay import replay, truth_errors
     from hoist_estimator.io.config import load_config
     from hoist_estimator.io.recording_bag import read_recording
@@ -74,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"\r  replaying {100 * frac:5.1f} %", end="", file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    result = replay(cfg, rec, progress=progress)
+    cranes = [c for c in rec.cranes if c in cfg.cranes]
+    result = replay(cfg, rec, plant=make_plant(cfg, cranes, args.plant), progress=progress)
     wall = time.perf_counter() - t0
     if tty:
         print(file=sys.stderr)

@@ -15,7 +15,7 @@ import numpy as np
 
 from hoist_estimator.estimation.estimator import (Estimator, EstimatorSettings,
                                                   HookLoadEstimateRecord)
-from hoist_estimator.estimation.plant import Plant, ReevingPlant
+from hoist_estimator.estimation.plant import Plant
 from hoist_estimator.estimation.records import (AlarmEvent, CraneStateSample, MruSample,
                                                 PinSample)
 from hoist_estimator.io.config import Config
@@ -82,12 +82,15 @@ def replay(cfg: Config, rec: Recording, *, plant: Plant | None = None,
     cfg : Config
     rec : Recording (truth is ignored)
     plant : Plant, optional
-        Default: a :class:`ReevingPlant` of the recording's cranes.
+        Default: the coupled plant of the recording's cranes (vessel motion imposed).
     settings : EstimatorSettings
     progress : callable(fraction), optional
     """
     cranes = [c for c in rec.cranes if c in cfg.cranes]
-    est = Estimator(cfg, plant or ReevingPlant(cfg, cranes), settings)
+    if plant is None:
+        from hoist_estimator.estimation.coupled_plant import make_plant
+        plant = make_plant(cfg, cranes)
+    est = Estimator(cfg, plant, settings)
     result = ReplayResult(records={c: [] for c in est.plant.cranes})
     t_end = max([p.t_s[-1] for p in rec.pins if p.t_s.size] + [1e-9])
     n = 0

@@ -14,8 +14,9 @@ config_file (str, default: the package's config/thialf_dual_4x20.yaml)
     Vessel/crane/reeving/alarm configuration.
 cranes (str[], default: all cranes of the config)
     Cranes to estimate.
-plant (str, "reeving"; [ADVANCED])
-    Model run beside the crane.
+plant (str, "coupled"; [ADVANCED])
+    Model run beside the crane: "coupled" (reevings + multibody, the measured vessel motion
+    imposed) or "reeving" (each crane's reeving alone, vessel at rest).
 reorder_latency_s (float, 0.25 s; [ADVANCED])
     Inputs are applied in header-stamp order once a newer stamp is this far ahead.
 diagnostics_period_s (float, 1.0 s)
@@ -227,7 +228,7 @@ class HookLoadEstimatorNode:
 def run_node(args) -> int:
     """Build the estimator from the node's parameters and spin until Ctrl-C."""
     from hoist_estimator.estimation.estimator import EstimatorSettings
-    from hoist_estimator.estimation.plant import ReevingPlant
+    from hoist_estimator.estimation.coupled_plant import make_plant
     from hoist_estimator.io.config import default_config_path, load_config
 
     ros_args = list(args.ros_args or [])
@@ -238,14 +239,14 @@ def run_node(args) -> int:
     try:
         node.declare_parameter("config_file", str(args.config or default_config_path()))
         node.declare_parameter("cranes", [""])
-        node.declare_parameter("plant", "reeving")
+        node.declare_parameter("plant", "coupled")
         node.declare_parameter("reorder_latency_s", 0.25)
         node.declare_parameter("diagnostics_period_s", 1.0)
         cfg = load_config(node.get_parameter("config_file").value or None)
         cranes = [c for c in node.get_parameter("cranes").value if c] or list(cfg.cranes)
         settings = EstimatorSettings(
             reorder_latency_s=float(node.get_parameter("reorder_latency_s").value))
-        plant = ReevingPlant(cfg, cranes)
+        plant = make_plant(cfg, cranes, node.get_parameter("plant").value)
         est = Estimator(cfg, plant, settings)
         shell = HookLoadEstimatorNode(node, est, cranes,
                                       float(node.get_parameter("diagnostics_period_s").value))

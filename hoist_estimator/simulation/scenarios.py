@@ -197,7 +197,9 @@ def vessel_motion(sea: SeaState, duration_s: float, dt_s: float, rng: np.random.
     if sea.hs_m == 0.0:
         return out
     w, dw = frequency_grid_for_duration(max(duration_s, 10.0 * sea.tp_s), *_OMEGA_BAND)
-    comp = wave_components(w, jonswap(w, sea.hs_m, sea.tp_s, sea.gamma), dw, rng)
+    # DNV-RP-C205 shape (sigma 0.07/0.09); normalised exactly to m0 = Hs^2/16 instead of the
+    # approximate A_gamma = 1 - 0.287 ln(gamma) (1.75 % low at gamma = 7)
+    comp = wave_components(w, jonswap(w, sea.hs_m, sea.tp_s, sea.gamma, exact_m0=True), dw, rng)
     m = vessel_motion_from_waves(comp, sea.heading_rad, dt_s, nt, rao or SemiSubRAO())
     x = np.column_stack([m.heave, m.roll, m.pitch])
     v = np.column_stack([m.heave_rate, m.roll_rate, m.pitch_rate])

@@ -1,0 +1,140 @@
+"""The coupled plant: the estimator's model with the measured vessel motion imposed.
+
+Each crane's sheave-friction reeving is coupled to the multibody vessel/boom/block/load model
+(:class:`~hoist_estimator.physics.coupled.CoupledLift`, thesis 5.4) and driven by the MRU
+samples (heave, roll, pitch and their rates; accelerations where the MRU gives them, else
+differenced from the rates) and the winch payouts. The load it carries is the estimated one:
+on (re)set the config's load mass is replaced by the sum of the estimated static hook loads
+(less the rigging), split between the cranes by the lift's CoG geometry.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from hoist_estimator.estimation.plant import PlantOutput
+from hoist_estimator.io.config import Config
+from hoist_estimator.models import coupled_lift, crane_config
+
+__all__ = ["CoupledPlant", "PLANTS", "make_plant"]
+
+
+class CoupledPlant:
+    """The :class:`~hoist_estimator.estimation.plant.Plant` of a single or dual lift.
+
+    Parameters
+    ----------
+    cfg : Config
+    cranes : sequence of str
+        One or two cranes of the config (a dual lift shares one load).
+    """
+
+    def __init__(self, cfg: Config, cranes=None) -> None:
+        self.cfg = cfg
+        self.cranes = tuple(cranes or list(cfg.cranes)[:2])
+        self._lift = None
+        self._t = 0.0
+        self._presc = np.zeros(9)
+        self._hermite: dict[int, tuple] = {}
+        self._falls = {c: crane_config(cfg, c)[1].reeving.falls for c in self.cranes}
+
+    def falls(self, crane: str) -> int:
+        return int(self._falls[crane])
+
+    def block_weight_N(self, crane: str) -> float:
+        return crane_config(self.cfg, crane)[1].block_mass_kg * self.cfg.gravity_m_per_s2
+
+    def _vector(self, vessel, dt: float) -> np.ndarray:
+        """9-vector [z, roll, pitch, rates, accelerations] with NaN accelerations differenced."""
+        if vessel is None:
+            return np.zeros(9)
+        v = np.array(vessel, dtype=float).reshape(9)
+        for i in range(6):
+            if not math.isfinite(v[i]):
+                v[i] = self._presc[i]
+        for i in range(3):
+            if not math.isfinite(v[6 + i]):
+                v[6 + i] = ((v[3 + i] - self._presc[3 + i]) / dt if dt > 0 else 0.0)
+        return v
+
+    def reset(self, t_s, hook_static_N, payout_m) -> None:
+        g = self.cfg.gravity_m_per_s2
+        total_kg = sum(max(float(hook_static_N[c]), 0.0) for c in self.cranes) / g
+        load = self.cfg.load
+        mass_t = max(total_kg / 1000.0 - load.rigging_mass_t, 1.0)
+        cfg = dataclasses.replace(self.cfg, load=dataclasses.replace(load, mass_t=mass_t))
+        self._lift = coupled_lift(cfg, list(self.cranes))
+        self._lift.reset(self._presc if np.any(self._presc) else None)
+        self._pay = np.array([np.asarray(payout_m[c], dtype=float) for c in self.cranes])
+        self._t = float(t_s)
+        self._sample = self._lift.sample()
+        self._static = self._lift.static_hook_load_N()
+
+    def advance(self, t_s, vessel, payout_m, static_load_N=None) -> None:
+        """Step to ``t_s``. Between two MRU samples the vessel follows a cubic Hermite path
+        through both samples' displacements and rates (accelerations linear): a linear ramp
+        of the displacements kinks the forcing at every sample, and the stiff hoist system
+        answers those kinks (measured: +10-15 % hook-load std at 10 Hz MRU)."""
+        dt = float(t_s) - self._t
+        if dt <= 0.0 or self._lift is None:
+            return
+        v1 = self._vector(vessel, dt)
+        v0 = self._presc
+        pay1 = np.array([np.asarray(payout_m.get(c, self._pay[i]), dtype=float)
+                         for i, c in enumerate(self.cranes)])
+        pay0 = self._pay
+        n = max(1, int(round(dt / self._lift.dt_s)))
+        if n not in self._hermite:
+            sg = np.arange(n + 1) / n
+            self._hermite[n] = (sg, np.stack([2 * sg ** 3 - 3 * sg ** 2 + 1, sg ** 3 - 2 * sg ** 2 + sg,
+                                              -2 * sg ** 3 + 3 * sg ** 2, sg ** 3 - sg ** 2]),
+                                np.stack([6 * sg ** 2 - 6 * sg, 3 * sg ** 2 - 4 * sg + 1,
+                                          -6 * sg ** 2 + 6 * sg, 3 * sg ** 2 - 2 * sg]))
+        sgrid, hb, db = self._hermite[n]
+        x0, r0, x1, r1 = v0[:3], v0[3:6], v1[:3], v1[3:6]
+        path = np.empty((n + 1, 9))
+        path[:, :3] = np.outer(hb[0], x0) + np.outer(hb[1], dt * r0) + np.outer(hb[2], x1) \
+            + np.outer(hb[3], dt * r1)
+        path[:, 3:6] = (np.outer(db[0], x0) + np.outer(db[2], x1)) / dt + np.outer(db[1], r0) \
+            + np.outer(db[3], r1)
+        path[:, 6:] = np.outer(1 - sgrid, v0[6:]) + np.outer(sgrid, v1[6:])
+        path[0] = v0  # the model's current vessel motion, exactly
+        pay_path = (1 - sgrid)[:, None, None] * pay0[None] + sgrid[:, None, None] * pay1[None]
+        self._lift.run(path, pay_path, record_every=n)
+        self._sample = self._lift.sample()
+        self._presc = v1
+        self._pay = pay1
+        self._t = float(t_s)
+
+    def output(self, crane: str) -> PlantOutput:
+        i = self.cranes.index(crane)
+        s = self._sample
+        hoist = np.asarray(s.hoist_force_N).reshape(len(self.cranes), -1)[i]
+        wire = np.asarray(s.measuring_wire_force_N).reshape(len(self.cranes), -1)[i]
+        stuck = np.asarray(s.n_stuck).reshape(-1)[i]
+        reeving = self._lift.reevings[i]
+        return PlantOutput(self._t, float(hoist.sum()), wire.copy(),
+                           float(np.asarray(s.hook_load_N).reshape(-1)[i]),
+                           float(np.asarray(self._static).reshape(-1)[i]),
+                           float(np.min(reeving.fall_tensions_N())),
+                           bool(stuck >= reeving.topology.n_sheaves))
+
+
+PLANTS = ("coupled", "reeving")
+
+
+def make_plant(cfg: Config, cranes, kind: str = "coupled"):
+    """The estimator's plant by name: ``coupled`` (default; vessel motion imposed, one or two
+    cranes sharing the load) or ``reeving`` (each crane's reeving alone, vessel at rest)."""
+    from hoist_estimator.errors import InputError
+    from hoist_estimator.estimation.plant import ReevingPlant
+
+    if kind == "coupled":
+        if not 1 <= len(cranes) <= 2:
+            raise InputError(f"the coupled plant takes one or two cranes, got {len(cranes)}")
+        return CoupledPlant(cfg, cranes)
+    if kind == "reeving":
+        return ReevingPlant(cfg, cranes)
+    raise InputError(f"unknown plant {kind!r}: use {' or '.join(PLANTS)}")
