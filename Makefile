@@ -64,6 +64,9 @@ demo: setup
 
 bench: setup
 	$(PY) benchmarks/bench_reeving.py
+	$(PY) benchmarks/bench_coupled.py
+	$(PY) benchmarks/bench_estimator.py --plant coupled
+	$(PY) benchmarks/study_friction_raos.py
 
 clean:
 	rm -rf build .pytest_cache

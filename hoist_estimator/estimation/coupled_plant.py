@@ -46,6 +46,19 @@ class CoupledPlant:
     def block_weight_N(self, crane: str) -> float:
         return crane_config(self.cfg, crane)[1].block_mass_kg * self.cfg.gravity_m_per_s2
 
+    def warm_up(self) -> None:
+        """Build and step the model once with the config's load (loads the compiled kernels,
+        ~5 s in a fresh process), so that the first real tick does not stall the inputs."""
+        g = self.cfg.gravity_m_per_s2
+        load = (self.cfg.load.mass_t + self.cfg.load.rigging_mass_t) * 1000.0 * g
+        share = {c: load / len(self.cranes) for c in self.cranes}
+        zero = {c: np.zeros(len(self.cfg.cranes[c].reeving.winches)) for c in self.cranes}
+        self.reset(0.0, share, zero)
+        self.advance(0.1, None, zero)
+        self._lift = None
+        self._presc = np.zeros(9)
+        self._t = 0.0
+
     def _vector(self, vessel, dt: float) -> np.ndarray:
         """9-vector [z, roll, pitch, rates, accelerations] with NaN accelerations differenced."""
         if vessel is None:

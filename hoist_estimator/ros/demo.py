@@ -84,7 +84,7 @@ def main(argv=None) -> int:
     listener.start()
     time.sleep(2.0)  # node and display discover each other
     player = subprocess.Popen(exe + ["play", str(bag), "--rate", str(args.rate),
-                                     "--wait-subscribers", "5"], env=env,
+                                     "--wait-subscribers", "30"], env=env,
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     t0 = rec.t0_ns / 1e9
     next_print = args.every

@@ -247,6 +247,9 @@ def run_node(args) -> int:
         settings = EstimatorSettings(
             reorder_latency_s=float(node.get_parameter("reorder_latency_s").value))
         plant = make_plant(cfg, cranes, node.get_parameter("plant").value)
+        if hasattr(plant, "warm_up"):  # compile/load the kernels before any input arrives
+            node.get_logger().info("loading the model ...")
+            plant.warm_up()
         est = Estimator(cfg, plant, settings)
         shell = HookLoadEstimatorNode(node, est, cranes,
                                       float(node.get_parameter("diagnostics_period_s").value))

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hoist_estimator.estimation.estimator import Estimator
-from hoist_estimator.estimation.plant import ReevingPlant
+from hoist_estimator.estimation.coupled_plant import make_plant
 from hoist_estimator.estimation.replay import recording_samples, replay, truth_errors
 from hoist_estimator.io.config import load_config
 from hoist_estimator.simulation.crane_ops import CraneOpsScenario, simulate_crane_ops
@@ -98,7 +98,7 @@ def test_replay_is_deterministic_and_arrival_order_does_not_matter(ops_recording
         last_arrival[src] = when
         arrival.append((when, s))
     keyed = [s for _, s in sorted(arrival, key=lambda x: x[0])]
-    est = Estimator(CFG, ReevingPlant(CFG, ["ps"]))
+    est = Estimator(CFG, make_plant(CFG, ["ps"]))
     got = []
     for s in keyed:
         est.push(s)

@@ -63,7 +63,7 @@ def _run_live(bag, env, rate, extra=None, record_s=60.0, echo=False):
     others = [spawn(s, *a, env=env) for s, a in (extra or [])]
     time.sleep(1.0)
     play = subprocess.run(CLI + ["play", str(bag), "--rate", str(rate), "--wait-subscribers",
-                                 "10"], env=env, capture_output=True, text=True, timeout=180)
+                                 "40"], env=env, capture_output=True, text=True, timeout=180)
     time.sleep(1.5)
     alive = node.poll() is None
     node_out = _stop(node)
