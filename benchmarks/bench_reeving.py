@@ -18,22 +18,31 @@ Measures, in one run on one core:
    The difference between the two models (set-valued vs regularised friction) is reported
    separately, and for the thesis friction only the cost at rtol 1e-3 is compared.
 
+Both run on one core: the BLAS/OpenMP thread pools are limited to one thread before numpy is
+imported (solve_ivp's linear algebra would otherwise spread over the cores, and CPU time counts
+every thread).  Costs are CPU times of this process (``time.process_time``); the speed-up at the
+production step ``SolverSettings().time_step_s`` is reported separately.
+
 Run: ``.venv/bin/python benchmarks/bench_reeving.py [--quick]``; writes
 ``benchmarks/results/reeving.json``.
 """
 from __future__ import annotations
 
-import argparse
-import json
 import os
-import platform
-import sys
-import time
-from pathlib import Path
 
-import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.sparse import lil_matrix
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from scipy.integrate import solve_ivp  # noqa: E402
+from scipy.sparse import lil_matrix  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -57,8 +66,14 @@ def machine() -> dict:
                 break
     except OSError:
         pass
+    load = None
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        pass
     return {"platform": platform.platform(), "python": platform.python_version(),
-            "cpu_count": os.cpu_count(), "cpu_model": cpu}
+            "cpu_count": os.cpu_count(), "cpu_model": cpu, "node": platform.node(),
+            "load_average_1min_at_start": load}
 
 
 def operations(t: np.ndarray) -> np.ndarray:
@@ -272,7 +287,10 @@ def main(argv=None) -> int:
     s_ref, _, m_ref = ours(topo, 0.002 / 16)
     static = m_ref.suspended_mass_kg * G / 80 * 2
     rows_ours = []
-    for h in ((0.008, 0.004, 0.002) if not args.quick else (0.004, 0.002)):
+    h_prod = SolverSettings().time_step_s
+    hs = sorted({0.008, 0.004, 0.002, h_prod} if not args.quick else {0.004, 0.002, h_prod},
+                reverse=True)
+    for h in hs:
         s, cpu, _ = ours(topo, h)
         best = min(cpu, min(ours(topo, h)[1] for _ in range(2)))
         rows_ours.append({"h_s": h, "cpu_s": best, "error_pct": err_pct(s, s_ref, static)})
@@ -321,6 +339,15 @@ def main(argv=None) -> int:
                                         "ivp_rtol": 1e-3, "ivp_cpu_s": c_ivp,
                                         "ratio": c_ivp / c_ours}
 
+    prod = next(mt for mt in matched if mt["ours_h_s"] == h_prod)
+    out["production"] = {
+        "time_step_s": h_prod,
+        "real_time_factor_thesis_friction": out["real_time_thesis_friction"]["real_time_factor"],
+        "us_per_step_thesis_friction": out["real_time_thesis_friction"]["us_per_step"],
+        "speedup_vs_radau_matched": prod["speedup"],
+        "speedup_vs_radau_interpolated": prod["speedup_interpolated"],
+        "targets_issue_3": {"real_time_factor_min": 1000.0, "speedup_vs_solve_ivp_min": 100.0},
+    }
     rt = out["real_time_thesis_friction"]
     rc = out["real_time_coulomb_friction"]
     print(f"machine: {out['machine']['cpu_model']}, {out['machine']['cpu_count']} cpus, "
@@ -348,6 +375,11 @@ def main(argv=None) -> int:
     res = Path(__file__).resolve().parent / "results"
     res.mkdir(exist_ok=True)
     (res / "reeving.json").write_text(json.dumps(out, indent=2))
+    pr = out["production"]
+    print(f"production h = {pr['time_step_s'] * 1e3:g} ms: "
+          f"{pr['real_time_factor_thesis_friction']:.0f}x real time (target >= 1000x), "
+          f"{pr['speedup_vs_radau_matched']:.0f}x vs Radau at matched accuracy "
+          f"({pr['speedup_vs_radau_interpolated']:.0f}x interpolated; target >= 100x)")
     print(f"wrote {res / 'reeving.json'}")
     return 0
 

@@ -14,7 +14,9 @@ displacement over sheave i and z [m, up +] the block height:
 * block: ``m_z z'' = sum_falls T_j - m_z g + F_hook`` (m_z = block + load mass hanging with it).
 
 The block can instead follow a prescribed height z(t) (then ``sum_falls T_j`` is the force the
-reeving puts on it, the input of a coupled vessel/load model, thesis 5.4).
+reeving puts on it, the input of a coupled vessel/load model, thesis 5.4).  A prescribed block
+may give each circuit's falls its own height z_c (a tilting block: the two equalizer groups of a
+Thialf block hang at +- the lever arm from its centre); the free block has one z.
 
 Damping: ``c_j = beta k_j`` (stiffness-proportional).  With ``beta = 2 zeta / omega_h``, omega_h
 the frictionless heave frequency of the block on the reeving, the block's heave mode gets exactly
@@ -58,13 +60,27 @@ still.  Therefore:
   does not change at all (no creep, no drift);
 * the linear system per step, ``(M + h theta C + h^2 theta^2 K) v1 = M v0 + h F* + h r``, is
   tridiagonal per circuit (stuck rows become identity rows) bordered by one row/column for the
-  block.  It is solved in O(N): Thomas on each circuit for two right-hand sides (the load vector
-  and the block column) and the Schur complement for the block velocity (Sherman-Morrison), no
-  dense solve.
+  block.  It is solved in O(N): a tridiagonal solve on each circuit for two right-hand sides
+  (the load vector and the block column) and the Schur complement for the block velocity
+  (Sherman-Morrison), no dense solve; with a prescribed block one right-hand side per circuit.
+  Each circuit is eliminated from both ends towards its middle row at once (twisted
+  factorisation: two independent division chains, the sweep being latency-bound).  A circuit
+  whose sheaves are all stuck is skipped (v1 = 0).
 
-Everything per step runs in allocation-free ``@njit(cache=True)`` kernels writing into buffers
-that :class:`ReevingModel` allocates once (~2.7 us per step for 4x20 on one core of the
-development machine, ~750x real time at h = 2 ms).
+Implementation (for speed, measured in ``benchmarks/bench_reeving.py``): one allocation-free
+``@njit(cache=True)`` function, :func:`_interval`, does all sub-steps of an output or coupling
+interval, writing into buffers that :class:`ReevingModel` allocates once.  Three things
+decided its cost: (1) calls between numba functions cost ~15-50 ns per array argument (the
+reference counting of each array; the kernels are compiled with ``_nrt=False``, which they can
+be since they allocate nothing), so a step is not a call; (2) the loops over segments and
+sheaves vectorise only when the arrays are arguments (not views made inside) and the indices
+are unsigned (numba's negative-index wrap-around defeats LLVM's vectoriser), so they are written
+that way and the first/last segment of a circuit (ending on its boundary nodes) are peeled off;
+(3) the tridiagonal sweeps are latency-bound, hence the two-ended elimination (interleaving
+two circuits' sweeps as well gave nothing measurable).  No ``fastmath``.  About 0.65 us per
+step with all sheaves stuck and 1.1-1.4 us while hoisting (4x20, thesis or Coulomb friction,
+one core of the development machine; ~2000x real time at h = 2 ms over hoist/rest cycles,
+2.4 us per step before).
 
 Accuracy: frictionless, with Coulomb friction (mu_stat = mu_kin) or with a constant friction
 factor the histories converge at first order in h (tests/physics/test_convergence.py).  With
@@ -73,8 +89,8 @@ sheave) stick and slip in a self-excited limit cycle; its phase is not a converg
 and the reading after an operation sits on discrete levels ~0.3 percentage points apart
 depending on the last stick-slip events.  Averages over an operation are stable to ~0.1 pp.
 
-Not modelled here: the wire's own weight and inertia, the sheaves' weight in F_pin, rotation of
-the block (the falls all share one z).
+Not modelled here: the wire's own weight and inertia, the sheaves' weight in F_pin, the block's
+own dynamics when it tilts (a tilting block is prescribed per circuit by the coupled model).
 """
 from __future__ import annotations
 
@@ -82,13 +98,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from .friction import FrictionParameters
 from .reeving import ReevingTopology, boom_segment_length_m
 from .wire import WireProperties, _tension_tangent
 
 __all__ = [
+    "CircuitForces",
     "SheaveProperties",
     "SolverSettings",
     "ReevingModel",
@@ -108,8 +125,8 @@ DEFAULT_FRICTION_RADIUS_M = 0.0087
 
 # indices into the scalar parameter vector of the kernels
 _P_THETA, _P_EA, _P_C1, _P_C2, _P_C3, _P_NONLIN, _P_BETA, _P_FRIC, _P_MUK, _P_MUS, _P_LAM, \
-    _P_MZ, _P_G, _P_MAXIT, _P_TOL, _P_ZFREE = range(16)
-_N_PAR = 16
+    _P_MZ, _P_G, _P_MAXIT, _P_TOL, _P_ZFREE, _P_ALLPI = range(17)
+_N_PAR = 17
 # rows of the per-segment work array
 _S_G, _S_TS = range(2)          # conductance or stiffness, predictor tension
 _N_WS = 2
@@ -174,6 +191,31 @@ class SolverSettings:
             raise ValueError("theta must lie in [0.5, 1]")
         if self.max_active_set_iterations < 1:
             raise ValueError("max_active_set_iterations must be >= 1")
+
+
+@dataclass(frozen=True)
+class CircuitForces:
+    """Outputs of one prescribed-block interval (:meth:`ReevingModel.step_prescribed`).
+
+    Attributes
+    ----------
+    fall_force_N : ndarray, shape (n_circuits,)
+        Sum of each circuit's fall tensions [N]: the force its falls put on the block (up).
+    stiffness_N_per_m : ndarray, shape (n_circuits,)
+        Frictionless quasi-static tangent ``-d(fall_force)/dz`` [N/m] of each circuit at the end
+        (sheaves free: ``n_falls^2 / sum_j 1 / k_j``; 0 if a segment is slack).  The matching
+        tangent damping is ``damping_beta_s * stiffness`` (stiffness-proportional dashpots).
+    measuring_wire_force_N, pin_force_N : ndarray, shape (n_sensors,)
+        Wire force ``(T_in + T_out) / 2`` and load-pin force ``(T_in + T_out) cos beta`` [N].
+    n_stuck : int
+        Number of stuck sheaves.
+    """
+
+    fall_force_N: np.ndarray
+    stiffness_N_per_m: np.ndarray
+    measuring_wire_force_N: np.ndarray
+    pin_force_N: np.ndarray
+    n_stuck: int
 
 
 @dataclass(frozen=True)
@@ -258,20 +300,51 @@ def payout_ramp_m(t_s, start_s: float, distance_m: float, speed_m_per_s: float,
 # kernels
 # --------------------------------------------------------------------------------------------
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _solve_step(sh_off, lo, d, up, bc, rhs, fkh, stuck, dz, rz, z_free, w_fixed, cp, y, yy, v1):
-    """Solve the bordered step system in O(N): Thomas per circuit + Schur complement for w.
+    """Solve a bordered tridiagonal system in O(N): Thomas per circuit + Schur complement for w.
 
-    Sheave rows read ``lo[i] v[i-1] + d[i] v[i] + up[i] v[i+1] + bc[i] w = rhs[i] - fkh[i]``
-    (``lo`` of a circuit's first row and ``up`` of its last row are 0); a row with
-    ``stuck[i] != 0`` is replaced by ``v[i] = 0``.  The block row is
-    ``sum_i bc[i] v[i] + dz w = rz`` (symmetric border) or ``w = w_fixed`` when not ``z_free``.
-    With ``A y = rhs - fkh`` and ``A yy = bc`` (two right-hand sides of one Thomas sweep),
-    ``w = (rz - bc.y) / (dz - bc.yy)`` and ``v = y - yy w`` (Sherman-Morrison).
+    Used by the statics and the heave-mode estimate (the time step has its own solve inside
+    :func:`_interval`).
 
-    Writes v1 (cp, y, yy are scratch) and returns (w, dz - bc.yy).
+    Sheave rows read ``lo[i] v[i-1] + d[i] v[i] + up[i] v[i+1] + bc[i] w_c = rhs[i] - fkh[i]``
+    (``lo`` of a circuit's first row and ``up`` of its last row are 0; ``w_c`` the block velocity
+    seen by circuit c); a row with ``stuck[i] != 0`` is replaced by ``v[i] = 0``.
+
+    * ``z_free``: one block velocity w for all circuits with the block row
+      ``sum_i bc[i] v[i] + dz w = rz`` (symmetric border).  With ``A y = rhs - fkh`` and
+      ``A yy = bc`` (two right-hand sides of one Thomas sweep), ``w = (rz - bc.y) / (dz - bc.yy)``
+      and ``v = y - yy w`` (Sherman-Morrison).  Returns (w, dz - bc.yy).
+    * otherwise circuit c's block velocity is prescribed, ``w_c = w_fixed[c]`` (shape
+      (n_circuits,)): one Thomas sweep of ``A v = rhs - fkh - bc w_c`` per circuit.  Returns
+      (w_fixed[0], dz).
+
+    Writes v1 (cp, y, yy are scratch).
     """
     n_c = sh_off.size - 1
+    if not z_free:
+        for c in range(n_c):
+            o = sh_off[c]
+            e = sh_off[c + 1]
+            wc = w_fixed[c]
+            cprev = 0.0
+            yprev = 0.0
+            for i in range(o, e):
+                if stuck[i] != 0:
+                    cprev = 0.0
+                    yprev = 0.0
+                else:
+                    lw = lo[i]
+                    inv = 1.0 / (d[i] - lw * cprev)
+                    cprev = up[i] * inv
+                    yprev = (rhs[i] - fkh[i] - bc[i] * wc - lw * yprev) * inv
+                cp[i] = cprev
+                y[i] = yprev
+            ynext = 0.0
+            for i in range(e - 1, o - 1, -1):
+                ynext = y[i] - cp[i] * ynext
+                v1[i] = ynext
+        return w_fixed[0], dz
     s = dz
     num = rz
     for c in range(n_c):
@@ -303,13 +376,13 @@ def _solve_step(sh_off, lo, d, up, bc, rhs, fkh, stuck, dz, rz, z_free, w_fixed,
             yy[i] = yynext
             s -= bc[i] * yynext
             num -= bc[i] * ynext
-    w = num / s if z_free else w_fixed
+    w = num / s
     for i in range(sh_off[n_c]):
         v1[i] = y[i] - yy[i] * w
     return w, s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _boundary(p, lw, rw, pl, pr):
     """Boundary displacements per circuit: +payout at node 0, -payout at node n+1, 0 anchored."""
     for c in range(lw.size):
@@ -317,68 +390,203 @@ def _boundary(p, lw, rw, pl, pr):
         pr[c] = -p[rw[c]] if rw[c] >= 0 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
-def _state_tensions(sh_off, seg_off, geo, wire, afall, par, pl, pr, bvel, u, v, z, w, tension,
-                    trial):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _segment_terms(ua, ub, va, vb, dsa, dsb, vsa, vsb, geo_j, wire_j, a, z, w, dzp, wp, nonlin,
+                   ea, c1, c2, c3, beta, hth):
+    """One segment of a step (scalars; inlined into the step loop).
+
+    ua, ub, va, vb : displacement [m] and velocity [m/s] of its two end nodes (state);
+    dsa, dsb, vsa, vsb : their predictor displacement increments and velocities; geo_j, wire_j
+    : G_j, W_j [m]; a : fall flag; z, w : block height/velocity of the circuit, dzp, wp : their
+    predictor increment and velocity.  Returns (trial tension, tension, conductance
+    g = h theta (c + h theta k), predictor tension T*), the last three 0 for a slack segment.
+    """
+    du = ua - ub
+    inv_l = 1.0 / (wire_j + du)
+    e = geo_j - wire_j - du - a * z
+    if nonlin:
+        tel, kt = _tension_tangent(e * inv_l, True, ea, c1, c2, c3)
+    else:
+        tel = ea * (e * inv_l)
+        kt = ea
+    k = kt * inv_l
+    cc = beta * k
+    tr = tel + cc * (-(va - vb) - a * w)
+    act = tr >= 0.0
+    t_ = tr if act else 0.0
+    g_ = hth * (cc + hth * k) if act else 0.0
+    ts_ = (tel + k * (-(dsa - dsb) - a * dzp) + cc * (-(vsa - vsb) - a * wp)) if act else 0.0
+    return tr, t_, g_, ts_
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _state_segment(ua, ub, va, vb, geo_j, wire_j, a, z, w, nonlin, ea, c1, c2, c3, beta):
+    """Trial tension, tension and compliance 1 / k [m/N] (inf if slack) of one segment of the
+    state (scalars; inlined)."""
+    du = ua - ub
+    length = wire_j + du
+    inv_l = 1.0 / length
+    tel, kt = _tension_tangent((geo_j - wire_j - du - a * z) * inv_l, nonlin, ea, c1, c2, c3)
+    tr = tel + beta * kt * inv_l * (-(va - vb) - a * w)
+    act = tr > 0.0
+    return tr, tr if act else 0.0, length / kt if act else np.inf
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _state_tensions(sh_off, seg_off, geo, wire, afall, par, pl, pr, bvel, u, v, zw, tension,
+                    trial, compliance, want_compliance, work):
     """Tensions of the current state: trial = T_el(e/L) + beta k de/dt, tension = max(0, trial).
 
     pl, pr : (n_circuits,) boundary displacements [m]; bvel : (2, n_circuits) boundary
-    velocities [m/s] (node 0, node n+1) of the last step.
+    velocities [m/s] (node 0, node n+1) of the last step; zw : (2, n_circuits) block height and
+    velocity seen by each circuit.  With ``want_compliance``, compliance : (n_circuits,) is
+    written: ``sum_j 1 / k_j`` [m/N] over the circuit's segments (tangent k_j = dT/de; inf if a
+    segment is slack).  work : (n_segments,) scratch.
     """
     n_c = sh_off.size - 1
     nonlin = par[_P_NONLIN] > 0.5
     beta = par[_P_BETA]
+    ea, c1, c2, c3 = par[_P_EA], par[_P_C1], par[_P_C2], par[_P_C3]
     for c in range(n_c):
         o = sh_off[c]
-        n = sh_off[c + 1] - o
+        e_last = sh_off[c + 1] - 1
         so = seg_off[c]
-        for jl in range(n + 1):
-            j = so + jl
-            if jl == 0:
-                ua = pl[c]
-                va = bvel[0, c]
-            else:
-                ua = u[o + jl - 1]
-                va = v[o + jl - 1]
-            if jl == n:
-                ub = pr[c]
-                vb = bvel[1, c]
-            else:
-                ub = u[o + jl]
-                vb = v[o + jl]
-            a = afall[j]
-            du = ua - ub
-            inv_l = 1.0 / (wire[j] + du)
-            e = geo[j] - wire[j] - du - a * z
-            tel, kt = _tension_tangent(e * inv_l, nonlin, par[_P_EA], par[_P_C1], par[_P_C2],
-                                       par[_P_C3])
-            tr = tel + beta * kt * inv_l * (-(va - vb) - a * w)
-            trial[j] = tr
-            tension[j] = tr if tr > 0.0 else 0.0
+        se = seg_off[c + 1]
+        z = zw[0, c]
+        w = zw[1, c]
+        # end segments (boundary nodes), then the interior ones (sheaves j - c - 1, j - c;
+        # unsigned indices so that the loop vectorises)
+        trial[so], tension[so], work[so] = _state_segment(
+            pl[c], u[o], bvel[0, c], v[o], geo[so], wire[so], afall[so], z, w, nonlin, ea, c1,
+            c2, c3, beta)
+        j = se - 1
+        trial[j], tension[j], work[j] = _state_segment(
+            u[e_last], pr[c], v[e_last], bvel[1, c], geo[j], wire[j], afall[j], z, w, nonlin,
+            ea, c1, c2, c3, beta)
+        cu1 = uint64(c + 1)
+        cu = uint64(c)
+        if nonlin:
+            for j in range(uint64(so + 1), uint64(se - 1)):
+                ia = j - cu1
+                ib = j - cu
+                trial[j], tension[j], work[j] = _state_segment(
+                    u[ia], u[ib], v[ia], v[ib], geo[j], wire[j], afall[j], z, w, True, ea, c1,
+                    c2, c3, beta)
+        else:
+            for j in range(uint64(so + 1), uint64(se - 1)):
+                ia = j - cu1
+                ib = j - cu
+                trial[j], tension[j], work[j] = _state_segment(
+                    u[ia], u[ib], v[ia], v[ib], geo[j], wire[j], afall[j], z, w, False, ea, c1,
+                    c2, c3, beta)
+        if want_compliance:
+            comp = 0.0
+            for j in range(so, se):
+                comp += work[j]
+            compliance[c] = comp
 
 
-@njit(cache=True, error_model="numpy")
-def _substep(h, pL0, pL1, pR0, pR1, z_target, f_hook, sh_off, seg_off, geo, wire, afall, msh,
-             cwrap, rho, par, u, v, zw, bvel, stuck, sgn, tension, trial, ws, wh, cnt):
-    """Advance the state by one step h (see the module docstring for the scheme).
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _twist_setup(sh_off, cbuf, c, n_c, z_free, v1e):
+    """Index ranges of circuit c's two-ended elimination (unsigned): (first row o, end e,
+    middle row m, rows above m, rows below m, prescribed block velocity).  A circuit whose
+    sheaves are all stuck gets m = e and empty chains, and its v1 = 0 is written."""
+    one = uint64(1)
+    o = uint64(sh_off[c])
+    e = uint64(sh_off[c + 1])
+    if cbuf[6, c] == 0.0:
+        q0 = uint64(2 * c + 1)
+        for i in range(o, e):
+            v1e[i + q0] = 0.0
+        return o, e, e, uint64(0), uint64(0), 0.0
+    m = o + (e - o) // uint64(2)
+    wc = 0.0 if z_free else cbuf[4, c]
+    return o, e, m, m - o, e - one - m, wc
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _elim_row(stuck_i, d_i, g_near, g_far, r_i, b_i, c_prev, y_prev, yy_prev):
+    """One elimination step (scalars; inlined): row ``-g_near x_prev + d x - g_far x_next = r``
+    (right-hand sides r, b) after the previous row was reduced to
+    ``x_prev = y_prev - c_prev x``; returns the new (c, y, yy).  A stuck row is x = 0."""
+    if stuck_i != 0:
+        return 0.0, 0.0, 0.0
+    inv = 1.0 / (d_i + g_near * c_prev)
+    return -g_far * inv, (r_i + g_near * y_prev) * inv, (b_i + g_near * yy_prev) * inv
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _middle_row(stuck_m, d_m, g_lo, g_up, r_m, b_m, ca, ya, yya, cb, yb, yyb):
+    """Middle row of the two-ended elimination (scalars; inlined): with
+    ``x_(m-1) = ya - ca x_m`` and ``x_(m+1) = yb - cb x_m`` from the two chains, returns
+    (x_m, xx_m) for the right-hand sides r and b (0 if the row is stuck)."""
+    if stuck_m != 0:
+        return 0.0, 0.0
+    inv = 1.0 / (d_m + g_lo * ca + g_up * cb)
+    return (r_m + g_lo * ya + g_up * yb) * inv, (b_m + g_lo * yya + g_up * yyb) * inv
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off, lw, rw, geo,
+              wire, afall, msh, cwrap, rho, par, u, v, zw, bvel, stuck, sgn, tension, trial, cnt,
+              pbuf, cbuf, v1e, gg, tss, dd, bc, rhs, fkh, fs, fn, cp, yv, yy):
+    """Advance the state by one interval dt [s] in ceil(dt / h_max) equal steps h.
 
     Parameters (arrays are read or written in place; nothing is allocated)
     ----------
-    h : step [s]; pL0, pL1, pR0, pR1 : (n_circuits,) boundary displacements [m] at the start and
-    end of the step (node 0 / node n+1); z_target : block height at the end of the step [m], or
-    NaN for a free block; f_hook : external force on the block at the theta point [N, up +];
-    sh_off, seg_off, geo, wire, afall, msh, cwrap, rho, par : topology and parameters as in
-    :class:`ReevingModel`; u, v : (n_sheaves,) state [m, m/s]; zw : (2,) block z [m], w [m/s];
-    bvel : (2, n_circuits) boundary velocities of the last step [m/s]; stuck, sgn :
-    (n_sheaves,) int8 stick flag and slip direction; tension, trial : (n_segments,) tensions of
-    the state at the start of the step (written here); ws, wh : work; cnt : int64 counters.
+    dt, h_max : interval and largest step [s].
+    pay_end : (n_winches,) payout [m] at the end, ramped linearly from p_cur (updated in place).
+    z_end : (n_circuits,) block height seen by each circuit at the end [m], ``z_end[0]`` NaN:
+        free block.
+    w_end : (n_circuits,) block velocity per circuit at the end [m/s], or ``w_end[0]`` NaN.
+        Without it the heights are ramped linearly over the interval and the state's w is the
+        theta-method's own, ``(z1 - z0) / (theta h) - (1 - theta) / theta w0``; with it they
+        follow the cubic Hermite curve from (z, w) of the state to (z_end, w_end) and the
+        state's w is its slope.  Inside a prescribed step only the mean block velocity
+        ``(z1 - z0) / h`` enters (theta point), whatever the state's w.
+    fh0, fh1 : external block force at the start/end [N, up +], linear (taken at the theta
+        point of each step).
+    sh_off, seg_off, lw, rw, geo, wire, afall, msh, cwrap, rho, par : topology and parameters
+        as in :class:`ReevingModel`.
+    u, v : (n_sheaves,) state [m, m/s]; zw : (2, n_circuits) block z [m] and w [m/s] seen by
+        each circuit (all equal for the free block); bvel : (2, n_circuits) boundary
+        velocities of the last step [m/s]; stuck, sgn : (n_sheaves,) int8 stick flag and slip
+        direction; tension, trial : (n_segments,) tensions of the state at the start of the
+        last step.
+    cnt : int64 counters.
+    pbuf (6, max(n_winches, n_circuits)), cbuf (10, n_circuits) rows 0-4, 6, 8 : work (z, w
+        at the start; z, w targets of the step; prescribed w of the step; free sheaves and
+        inconsistent sheaves per circuit).
+    v1e : (n_sheaves + 2 n_circuits,) work: the new velocities in a padded node layout, node
+        k = 0 .. n+1 of circuit c (boundary, sheaves, boundary) at
+        ``sheave_offset[c] + 2 c + k`` (sheave i at ``i + 2 c + 1``; the boundary nodes hold
+        0), so that the neighbours of every sheave exist.
+    gg, tss : (n_segments,) work: conductance h theta (c + h theta k), predictor tension.
+    dd, bc, rhs, fkh, fs, fn, cp, yv, yy : (n_sheaves,) work: diagonal, block column and
+        right-hand side of the sheave rows, h x kinetic friction force, static friction limit,
+        normal force x r / R, Thomas scratch (cp, then the stick reactions), solutions.
+    (Separate 1D arguments rather than rows of 2D arrays: LLVM vectorises the loops only
+    over arguments; views made inside the function defeat its alias analysis.)
 
     Returns
     -------
-    float
-        Sum of the state's trial tensions plus the new block velocity: non-finite exactly when
-        the state or the step produced a NaN or inf.
+    bool
+        False as soon as a state tension or a block velocity is not finite (the integration
+        stops there).
+
+    Notes
+    -----
+    Everything of a step is in this one function (only scalar helpers, which LLVM inlines):
+    a call between numba functions costs ~15-50 ns per array argument when they count
+    references, which was a third of the step; these kernels are compiled with ``_nrt=False``
+    (they allocate nothing), and a step is still not a call.  The loops over segments and
+    sheaves carry no dependencies (and vectorise); only the tridiagonal sweeps, the slip-state
+    update and the stick/slip decisions are sequential.
     """
+    n_w = p_cur.size
+    n_c = sh_off.size - 1
+    n_seg = seg_off[n_c]
+    ONE = uint64(1)
     th = par[_P_THETA]
     beta = par[_P_BETA]
     nonlin = par[_P_NONLIN] > 0.5
@@ -390,173 +598,389 @@ def _substep(h, pL0, pL1, pR0, pR1, z_target, f_hook, sh_off, seg_off, geo, wire
     max_it = int(par[_P_MAXIT])
     tol = par[_P_TOL]
     ea, c1, c2, c3 = par[_P_EA], par[_P_C1], par[_P_C2], par[_P_C3]
-    z = zw[0]
-    w = zw[1]
-    z_free = math.isnan(z_target)
-    if z_free and par[_P_ZFREE] < 0.5:
-        z_free = False
-        z_target = z
-    w_fixed = 0.0 if z_free else ((z_target - z) / h - (1.0 - th) * w) / th
+    nsub = int(math.ceil(dt / h_max - 1e-9))
+    if nsub < 1:
+        nsub = 1
+    h = dt / nsub
+    free = math.isnan(z_end[0])
+    herm = (not free) and (not math.isnan(w_end[0]))
+    z_free = free and par[_P_ZFREE] > 0.5
+    held = free and not z_free                  # no falls: the block height is irrelevant
     a_pred = th * h * (1.0 - th)              # predictor q* = q0 + theta h (1 - theta) v0
     b_pred = 1.0 - th                         # v* = (1 - theta) v0
-    zp = z + a_pred * w
-    wp = b_pred * w
     hth = h * th
-    n_c = sh_off.size - 1
     n_sh = sh_off[n_c]
-
-    # One pass per circuit over its segments: tensions of the state (for the pin forces), the
-    # linearisation about it, the predictor tensions T* and conductances g (per segment), and
-    # the sheave rows of (M + h theta C + h^2 theta^2 K) v1 = M v0 + h F* (+ h r) with their
-    # friction limits, each row assembled as soon as its out-segment is known.
-    sum_ag = 0.0
-    sum_at = 0.0
-    check = 0.0                                 # sum of the state's tensions: NaN detector
+    all_pi = par[_P_ALLPI] > 0.5
     for c in range(n_c):
-        o = sh_off[c]
-        n = sh_off[c + 1] - o
-        so = seg_off[c]
-        vl = (pL1[c] - pL0[c]) / h
-        vr = (pR1[c] - pR0[c]) / h
-        # left node of the first segment: the boundary
-        ua = pL0[c]
-        va = bvel[0, c]
-        uas = pL0[c] + th * (pL1[c] - pL0[c])
-        vas = vl
-        g_in = 0.0
-        ts_in = 0.0
-        t_in = 0.0
-        a_in = 0.0
-        for jl in range(n + 1):
-            j = so + jl
-            if jl == n:
-                ub = pR0[c]
-                vb = bvel[1, c]
-                ubs = pR0[c] + th * (pR1[c] - pR0[c])
-                vbs = vr
+        cbuf[0, c] = zw[0, c]
+        cbuf[1, c] = zw[1, c]
+        v1e[sh_off[c] + 2 * c] = 0.0            # boundary nodes of the padded layout
+        v1e[sh_off[c + 1] + 2 * c + 1] = 0.0
+    for s in range(nsub):
+        f0 = s / nsub
+        f1 = (s + 1) / nsub
+        # ---- boundary displacements (payout ramp) and prescribed block heights of the step
+        for q in range(n_w):
+            dp = pay_end[q] - p_cur[q]
+            pbuf[0, q] = p_cur[q] + dp * f0
+            pbuf[1, q] = p_cur[q] + dp * f1
+        for c in range(n_c):
+            pbuf[2, c] = pbuf[0, lw[c]] if lw[c] >= 0 else 0.0       # node 0, start
+            pbuf[3, c] = -pbuf[0, rw[c]] if rw[c] >= 0 else 0.0      # node n+1, start
+            pbuf[4, c] = pbuf[1, lw[c]] if lw[c] >= 0 else 0.0       # node 0, end
+            pbuf[5, c] = -pbuf[1, rw[c]] if rw[c] >= 0 else 0.0      # node n+1, end
+            if free:
+                cbuf[2, c] = math.nan
+                cbuf[3, c] = math.nan
+            elif herm:
+                t2 = f1 * f1
+                t3 = t2 * f1
+                za = cbuf[0, c]
+                wa = cbuf[1, c] * dt
+                wb = w_end[c] * dt
+                cbuf[2, c] = ((2.0 * t3 - 3.0 * t2 + 1.0) * za + (t3 - 2.0 * t2 + f1) * wa
+                              + (3.0 * t2 - 2.0 * t3) * z_end[c] + (t3 - t2) * wb)
+                cbuf[3, c] = ((6.0 * t2 - 6.0 * f1) * za + (3.0 * t2 - 4.0 * f1 + 1.0) * wa
+                              + (6.0 * f1 - 6.0 * t2) * z_end[c]
+                              + (3.0 * t2 - 2.0 * f1) * wb) / dt
             else:
-                ub = u[o + jl]
-                vb = v[o + jl]
-                ubs = ub + a_pred * vb
-                vbs = b_pred * vb
-            a = afall[j]
-            du = ua - ub
-            inv_l = 1.0 / (wire[j] + du)
-            e = geo[j] - wire[j] - du - a * z
-            tel, kt = _tension_tangent(e * inv_l, nonlin, ea, c1, c2, c3)
-            k = kt * inv_l
-            cc = beta * k
-            tr = tel + cc * (-(va - vb) - a * w)
-            trial[j] = tr
-            check += tr
-            if tr >= 0.0:
-                t_out = tr
-                g = hth * (cc + hth * k)
-                es = geo[j] - wire[j] - (uas - ubs) - a * zp
-                ts = tel + k * (es - e) + cc * (-(vas - vbs) - a * wp)
-            else:                               # slack: the segment carries nothing this step
-                t_out = 0.0
-                g = 0.0
-                ts = 0.0
-            tension[j] = t_out
-            sum_ag += a * g
-            sum_at += a * ts
-            if jl > 0:
-                i = o + jl - 1                  # sheave between segment j-1 (in) and j (out)
-                wh[_H_D, i] = msh[i] + g_in + g
-                wh[_H_LO, i] = -g_in if jl > 1 else 0.0
-                wh[_H_UP, i] = -g if jl < n else 0.0
-                wh[_H_BC, i] = a * g - a_in * g_in
-                vi = va
-                wh[_H_RHS, i] = msh[i] * vi + h * (ts - ts_in)
-                if fric:
-                    fn2 = t_in * t_in + t_out * t_out - 2.0 * t_in * t_out * cwrap[i]
-                    fnr = (math.sqrt(fn2) if fn2 > 0.0 else 0.0) * rho[i]
-                    wh[_H_FN, i] = fnr
-                    wh[_H_FS, i] = mu_s * fnr
-                    if stuck[i] == 0 and vi != 0.0:
-                        x = lam * abs(vi)
-                        mu = mu_k + (mu_s - mu_k) * math.exp(-x) if x < 38.0 else mu_k
-                        sgn[i] = 1 if vi > 0.0 else -1
-                        wh[_H_FKH, i] = h * sgn[i] * mu * fnr
-                    else:
-                        stuck[i] = 1
-                        wh[_H_FKH, i] = 0.0
+                za = cbuf[0, c]
+                cbuf[2, c] = za + (z_end[c] - za) * f1
+                cbuf[3, c] = math.nan
+        f_hook = fh0 + (fh1 - fh0) * (s + th) / nsub
+
+        # ---- segments: tensions of the state, linearisation about it, predictor tensions T*
+        # and conductances g = h theta (c + h theta k) (slack: the segment carries nothing).
+        # The first and last segment of a circuit end at its boundary nodes (drum or dead end,
+        # moving over the step from p0 to p1); the interior ones join sheaves i - 1 and i.
+        for c in range(n_c):
+            o = sh_off[c]
+            so = seg_off[c]
+            se = seg_off[c + 1]
+            z = zw[0, c]
+            w = zw[1, c]
+            if not z_free:
+                zt = z if held else cbuf[2, c]
+                cbuf[4, c] = ((zt - z) / h - (1.0 - th) * w) / th      # prescribed w of step
+            dzp = a_pred * w
+            wp = b_pred * w
+            pl0 = pbuf[2, c]
+            pl1 = pbuf[4, c]
+            pr0 = pbuf[3, c]
+            pr1 = pbuf[5, c]
+            vl = (pl1 - pl0) / h
+            vr = (pr1 - pr0) / h
+            e_last = sh_off[c + 1] - 1
+            # first segment: boundary node 0 -> sheave o
+            tr, t_, g_, ts_ = _segment_terms(pl0, u[o], bvel[0, c], v[o], th * (pl1 - pl0),
+                                             a_pred * v[o], vl, b_pred * v[o], geo[so],
+                                             wire[so], afall[so], z, w, dzp, wp, nonlin, ea,
+                                             c1, c2, c3, beta, hth)
+            trial[so] = tr
+            tension[so] = t_
+            gg[so] = g_
+            tss[so] = ts_
+            # last segment: sheave e_last -> boundary node n+1
+            tr, t_, g_, ts_ = _segment_terms(u[e_last], pr0, v[e_last], bvel[1, c],
+                                             a_pred * v[e_last], th * (pr1 - pr0),
+                                             b_pred * v[e_last], vr, geo[se - 1], wire[se - 1],
+                                             afall[se - 1], z, w, dzp, wp, nonlin, ea, c1, c2,
+                                             c3, beta, hth)
+            trial[se - 1] = tr
+            tension[se - 1] = t_
+            gg[se - 1] = g_
+            tss[se - 1] = ts_
+            bvel[0, c] = vl                     # boundary velocities of this step
+            bvel[1, c] = vr
+            # interior segments j join sheaves j - c - 1 and j - c (unsigned indices: no
+            # negative-index wrap-around, so the loop vectorises)
+            cu1 = uint64(c + 1)
+            cu = uint64(c)
+            if nonlin:
+                for j in range(uint64(so + 1), uint64(se - 1)):
+                    ia = j - cu1
+                    ib = j - cu
+                    va = v[ia]
+                    vb = v[ib]
+                    tr, t_, g_, ts_ = _segment_terms(u[ia], u[ib], va, vb, a_pred * va,
+                                                     a_pred * vb, b_pred * va, b_pred * vb,
+                                                     geo[j], wire[j], afall[j], z, w, dzp, wp,
+                                                     True, ea, c1, c2, c3, beta, hth)
+                    trial[j] = tr
+                    tension[j] = t_
+                    gg[j] = g_
+                    tss[j] = ts_
+            else:
+                for j in range(uint64(so + 1), uint64(se - 1)):
+                    ia = j - cu1
+                    ib = j - cu
+                    va = v[ia]
+                    vb = v[ib]
+                    tr, t_, g_, ts_ = _segment_terms(u[ia], u[ib], va, vb, a_pred * va,
+                                                     a_pred * vb, b_pred * va, b_pred * vb,
+                                                     geo[j], wire[j], afall[j], z, w, dzp, wp,
+                                                     False, ea, c1, c2, c3, beta, hth)
+                    trial[j] = tr
+                    tension[j] = t_
+                    gg[j] = g_
+                    tss[j] = ts_
+        # block row sums (four partial sums: no long latency chain); a NaN or inf in any trial
+        # tension propagates into the check
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        r0 = 0.0
+        r1 = 0.0
+        r2 = 0.0
+        r3 = 0.0
+        n4 = n_seg - n_seg % 4
+        for j in range(0, n4, 4):
+            s0 += afall[j] * gg[j]
+            s1 += afall[j + 1] * gg[j + 1]
+            s2 += afall[j + 2] * gg[j + 2]
+            s3 += afall[j + 3] * gg[j + 3]
+            r0 += afall[j] * tss[j] + 0.0 * trial[j]
+            r1 += afall[j + 1] * tss[j + 1] + 0.0 * trial[j + 1]
+            r2 += afall[j + 2] * tss[j + 2] + 0.0 * trial[j + 2]
+            r3 += afall[j + 3] * tss[j + 3] + 0.0 * trial[j + 3]
+        for j in range(n4, n_seg):
+            s0 += afall[j] * gg[j]
+            r0 += afall[j] * tss[j] + 0.0 * trial[j]
+        sum_ag = (s0 + s1) + (s2 + s3)
+        sum_at = (r0 + r1) + (r2 + r3)
+        check = sum_at
+
+        # ---- sheave rows of (M + h theta C + h^2 theta^2 K) v1 = M v0 + h F* (+ h r) and the
+        # friction limits from the state's tensions (sheave i of circuit c: in-segment i + c)
+        for c in range(n_c):
+            cu = uint64(c)
+            for i in range(uint64(sh_off[c]), uint64(sh_off[c + 1])):
+                j = i + cu
+                gi = gg[j]
+                go = gg[j + ONE]
+                dd[i] = msh[i] + gi + go
+                bc[i] = afall[j + ONE] * go - afall[j] * gi
+                rhs[i] = msh[i] * v[i] + h * (tss[j + ONE] - tss[j])
+                ti = tension[j]
+                to = tension[j + ONE]
+                if all_pi:          # 180 deg wraps: |F_pin| = T_in + T_out
+                    fnr = (ti + to) * rho[i]
                 else:
-                    wh[_H_FKH, i] = 0.0
-            g_in = g
-            ts_in = ts
-            t_in = t_out
-            a_in = a
-            ua = ub
-            va = vb
-            uas = ubs
-            vas = vbs
-        bvel[0, c] = vl
-        bvel[1, c] = vr
-    dz = mz + sum_ag
-    rz = mz * w + h * (sum_at - mz * par[_P_G] + f_hook)
+                    fn2 = ti * ti + to * to - 2.0 * ti * to * cwrap[i]
+                    fnr = (math.sqrt(fn2) if fn2 > 0.0 else 0.0) * rho[i]
+                fn[i] = fnr
+                fs[i] = mu_s * fnr
+        # slip state: a slipping sheave keeps slipping with mu(|v0|) (eq. 2.20); at rest it sticks
+        for c in range(n_c):
+            nf = 0
+            ib = uint64(sh_off[c])
+            ie = uint64(sh_off[c + 1])
+            if fric:
+                for i in range(ib, ie):
+                    slip = (stuck[i] == 0) & (v[i] != 0.0)
+                    stuck[i] = 0 if slip else 1
+                    fkh[i] = 0.0
+                    nf += slip
+                if nf > 0:
+                    # mu_kin where lambda |v| >= 38 (the Stribeck term is below round-off) ...
+                    n_str = 0
+                    for i in range(ib, ie):
+                        vi = v[i]
+                        sl = stuck[i] == 0
+                        sg = 1 if vi > 0.0 else -1
+                        sgn[i] = sg if sl else sgn[i]
+                        fkh[i] = h * sg * mu_k * fn[i] if sl else 0.0
+                        n_str += sl & (lam * abs(vi) < 38.0)
+                    # ... and eq. 2.20 with its exponential for the slow ones
+                    if n_str > 0 and mu_s != mu_k:
+                        for i in range(ib, ie):
+                            if stuck[i] == 0:
+                                x = lam * abs(v[i])
+                                if x < 38.0:
+                                    mu = mu_k + (mu_s - mu_k) * math.exp(-x)
+                                    fkh[i] = h * sgn[i] * mu * fn[i]
+            else:
+                for i in range(ib, ie):
+                    fkh[i] = 0.0
+                    nf += stuck[i] == 0
+            cbuf[6, c] = nf
+        dz = mz + sum_ag
+        rz = mz * zw[1, 0] + h * (sum_at - mz * par[_P_G] + f_hook)
 
-    # active set on the stick/slip state
-    it = 0
-    converged = False
-    w1 = 0.0
-    while it < max_it:
-        it += 1
-        w1, _ = _solve_step(sh_off, wh[_H_LO], wh[_H_D], wh[_H_UP], wh[_H_BC], wh[_H_RHS],
-                            wh[_H_FKH], stuck, dz, rz, z_free, w_fixed, wh[_H_CP], wh[_H_Y],
-                            wh[_H_YY], wh[_H_V1])
-        if not fric:
-            converged = True
-            break
-        single = it > 20          # after 20 sweeps flip one sheave at a time
-        changed = 0
-        for i in range(n_sh):
-            if stuck[i] != 0:
-                # friction force on the wire that keeps v1_i = 0 (row residual / h)
-                r = wh[_H_BC, i] * w1 - wh[_H_RHS, i]
-                if wh[_H_LO, i] != 0.0:
-                    r += wh[_H_LO, i] * wh[_H_V1, i - 1]
-                if wh[_H_UP, i] != 0.0:
-                    r += wh[_H_UP, i] * wh[_H_V1, i + 1]
-                r /= h
-                if abs(r) > wh[_H_FS, i] * (1.0 + tol) + 1e-12:
-                    # breakaway: slip in the direction of the driving force; the Stribeck drop
-                    # to mu_kin is taken as instantaneous (lambda |v| >> 1 within a step)
-                    stuck[i] = 0
-                    sgn[i] = -1 if r > 0.0 else 1
-                    wh[_H_FKH, i] = h * sgn[i] * mu_k * wh[_H_FN, i]
-                    changed += 1
-            elif sgn[i] * wh[_H_V1, i] < 0.0:
-                stuck[i] = 1
-                changed += 1
-            if single and changed > 0:
+        # ---- active set on the stick/slip state
+        it = 0
+        converged = False
+        w1 = 0.0
+        while it < max_it:
+            it += 1
+            # Solve the bordered system in O(N): rows ``lo v[i-1] + d v[i] + up v[i+1] + bc w_c
+            # = rhs - fkh`` with lo = -g_in, up = -g_out (stuck rows: v[i] = 0).  Prescribed
+            # block: w_c known, one tridiagonal solve per circuit.  Free block: solves for the
+            # two right-hand sides rhs - fkh (y) and bc (yy); the block row
+            # sum_i bc v + dz w = rz gives w = (rz - bc.y) / (dz - bc.yy) and v = y - yy w
+            # (Sherman-Morrison).  A circuit without a free sheave has v = 0.  Each circuit is
+            # solved by a twisted factorisation: elimination from both ends towards its middle
+            # row m in one loop (two independent division chains: the sweep is latency-bound),
+            # then back-substitution outwards.
+            if z_free:
+                sden = dz
+                snum = rz
+            for c in range(n_c):
+                o, e, m, n_a, n_b, wc = _twist_setup(sh_off, cbuf, c, n_c, z_free, v1e)
+                if m == e:                      # all sheaves stuck: v1 = 0 (written)
+                    continue
+                cu = uint64(c)
+                ca = ya = yya = cb = yb = yyb = 0.0
+                for k in range(n_a):
+                    i = o + k                   # top down
+                    ca, ya, yya = _elim_row(stuck[i], dd[i], gg[i + cu], gg[i + cu + ONE],
+                                            rhs[i] - fkh[i] - bc[i] * wc, bc[i], ca, ya, yya)
+                    cp[i] = ca
+                    yv[i] = ya
+                    yy[i] = yya
+                    if k < n_b:
+                        i = e - ONE - k         # bottom up
+                        cb, yb, yyb = _elim_row(stuck[i], dd[i], gg[i + cu + ONE], gg[i + cu],
+                                                rhs[i] - fkh[i] - bc[i] * wc, bc[i], cb, yb,
+                                                yyb)
+                        cp[i] = cb
+                        yv[i] = yb
+                        yy[i] = yyb
+                # middle row: the lo side from the top chain, the up side from the bottom one
+                xa, xxa = _middle_row(stuck[m], dd[m], gg[m + cu], gg[m + cu + ONE],
+                                      rhs[m] - fkh[m] - bc[m] * wc, bc[m], ca, ya, yya, cb, yb,
+                                      yyb)
+                yv[m] = xa
+                yy[m] = xxa
+                xb = xa
+                xxb = xxa
+                sa = bc[m] * xxa                # Schur complement sums (free block)
+                na = bc[m] * xa
+                sb = 0.0
+                nb = 0.0
+                # back-substitution outwards: x_i = y_i - cp_i x_(i+-1)
+                for k in range(n_a):
+                    i = m - ONE - k
+                    xa = yv[i] - cp[i] * xa
+                    xxa = yy[i] - cp[i] * xxa
+                    yv[i] = xa
+                    yy[i] = xxa
+                    sa += bc[i] * xxa
+                    na += bc[i] * xa
+                    if k < n_b:
+                        i = m + ONE + k
+                        xb = yv[i] - cp[i] * xb
+                        xxb = yy[i] - cp[i] * xxb
+                        yv[i] = xb
+                        yy[i] = xxb
+                        sb += bc[i] * xxb
+                        nb += bc[i] * xb
+                if z_free:
+                    sden -= sa + sb
+                    snum -= na + nb
+                else:                           # prescribed block: v1 = y
+                    q0 = uint64(2 * c + 1)
+                    for i in range(o, e):
+                        v1e[i + q0] = yv[i]
+            if z_free:
+                w1 = snum / sden
+                for c in range(n_c):
+                    if cbuf[6, c] == 0.0:
+                        continue
+                    q0 = uint64(2 * c + 1)
+                    for i in range(uint64(sh_off[c]), uint64(sh_off[c + 1])):
+                        v1e[i + q0] = yv[i] - yy[i] * w1
+            else:
+                w1 = cbuf[4, 0]
+            if not fric:
+                converged = True
                 break
-        if changed == 0:
-            converged = True
-            break
+            # stick reactions (friction force on the wire that keeps v1_i = 0: row residual / h)
+            # and the sheaves whose state is inconsistent with them
+            nviol = 0
+            lim = 1.0 + tol
+            for c in range(n_c):
+                wc = w1 if z_free else cbuf[4, c]
+                q0 = uint64(2 * c + 1)
+                cu = uint64(c)
+                nv = 0
+                for i in range(uint64(sh_off[c]), uint64(sh_off[c + 1])):
+                    q = i + q0
+                    r = (bc[i] * wc - rhs[i] - gg[i + cu] * v1e[q - ONE]
+                         - gg[i + cu + ONE] * v1e[q + ONE]) / h
+                    cp[i] = r
+                    bad_stuck = abs(r) > fs[i] * lim + 1e-12
+                    bad_slip = sgn[i] * v1e[q] < 0.0
+                    bad = bad_stuck if stuck[i] != 0 else bad_slip
+                    nv += bad
+                    yv[i] = 1.0 if bad else 0.0     # (yv is free after the solve)
+                cbuf[8, c] = nv
+                nviol += nv
+            if nviol == 0:
+                converged = True
+                break
+            single = it > 20          # after 20 sweeps flip one sheave at a time
+            changed = 0
+            for c in range(n_c):
+                if cbuf[8, c] == 0.0:
+                    continue
+                q0 = 2 * c + 1
+                for i in range(sh_off[c], sh_off[c + 1]):
+                    if yv[i] == 0.0:            # consistent (the tests below are false)
+                        continue
+                    if stuck[i] != 0:
+                        r = cp[i]
+                        if abs(r) > fs[i] * (1.0 + tol) + 1e-12:
+                            # breakaway: slip in the direction of the driving force; the
+                            # Stribeck drop to mu_kin is taken as instantaneous (lambda |v| >> 1
+                            # within a step)
+                            stuck[i] = 0
+                            sgn[i] = -1 if r > 0.0 else 1
+                            fkh[i] = h * sgn[i] * mu_k * fn[i]
+                            cbuf[6, c] += 1.0
+                            changed += 1
+                    elif sgn[i] * v1e[i + q0] < 0.0:
+                        stuck[i] = 1
+                        cbuf[6, c] -= 1.0
+                        changed += 1
+                    if single and changed > 0:
+                        break
+                if single and changed > 0:
+                    break
 
-    cnt[_C_STEPS] += 1
-    cnt[_C_ITER] += it
-    if not converged:
-        cnt[_C_NONCONV] += 1
-    if it > cnt[_C_MAXIT]:
-        cnt[_C_MAXIT] = it
+        cnt[_C_STEPS] += 1
+        cnt[_C_ITER] += it
+        if not converged:
+            cnt[_C_NONCONV] += 1
+        if it > cnt[_C_MAXIT]:
+            cnt[_C_MAXIT] = it
 
-    # new state: q1 = q0 + h (theta v1 + (1 - theta) v0)
-    for i in range(n_sh):
-        v1 = 0.0 if stuck[i] != 0 else wh[_H_V1, i]
-        u[i] += h * (th * v1 + b_pred * v[i])
-        v[i] = v1
-    if z_free:
-        zw[0] = z + h * (th * w1 + b_pred * w)
-    else:
-        zw[0] = z_target
-    zw[1] = w1
-    return check + w1
+        # ---- new state: q1 = q0 + h (theta v1 + (1 - theta) v0)
+        for c in range(n_c):
+            q0 = uint64(2 * c + 1)
+            for i in range(uint64(sh_off[c]), uint64(sh_off[c + 1])):
+                v1 = 0.0 if stuck[i] != 0 else v1e[i + q0]
+                u[i] += h * (th * v1 + b_pred * v[i])
+                v[i] = v1
+        for c in range(n_c):
+            if z_free:
+                zw[0, c] = zw[0, c] + h * (th * w1 + b_pred * zw[1, c])
+                zw[1, c] = w1
+            else:
+                if not held:
+                    zw[0, c] = cbuf[2, c]
+                wt = cbuf[3, c]
+                zw[1, c] = cbuf[4, c] if math.isnan(wt) else wt
+                check += zw[1, c]
+        if not math.isfinite(check + w1):       # a NaN or inf in the state: stop at once
+            return False
+    for q in range(n_w):
+        p_cur[q] = pay_end[q]
+    return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _record(k, sh_off, seg_off, afall, meas, cos_beta, zw, stuck, tension, rec_s, rec_m, rec_t,
             record_t, u, rec_u, record_u):
     """Write the outputs of output time k (tensions must be those of the current state)."""
@@ -566,8 +990,8 @@ def _record(k, sh_off, seg_off, afall, meas, cos_beta, zw, stuck, tension, rec_s
     ns = 0
     for i in range(stuck.size):
         ns += stuck[i]
-    rec_s[k, 0] = zw[0]
-    rec_s[k, 1] = zw[1]
+    rec_s[k, 0] = zw[0, 0]
+    rec_s[k, 1] = zw[1, 0]
     rec_s[k, 2] = fsum
     rec_s[k, 3] = ns
     for s in range(meas.size):
@@ -587,70 +1011,132 @@ def _record(k, sh_off, seg_off, afall, meas, cos_beta, zw, stuck, tension, rec_s
             rec_u[k, i] = u[i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _integrate(t_out, pay, z_tar, f_hook, h_max, p_cur, sh_off, seg_off, lw, rw, geo, wire,
                afall, msh, cwrap, rho, par, u, v, zw, bvel, stuck, sgn, tension, trial, ws, wh,
-               cnt, pbuf, meas, cos_beta, rec_s, rec_m, rec_t, record_t, rec_u, record_u):
+               cnt, pbuf, cbuf, v1e, meas, cos_beta, rec_s, rec_m, rec_t, record_t, rec_u,
+               record_u):
     """Integrate over the output times t_out (n_out,), recording after each interval.
 
     pay : (n_out, n_winches) payout [m] at the output times, ramped linearly within an interval
-    (the first interval starts at the current payout p_cur, updated in place); z_tar : (n_out,)
-    prescribed block height [m] or NaN (free); f_hook : (n_out,) external block force [N],
-    interpolated linearly.  pbuf : (6, max(n_winches, n_circuits)) scratch.  On return the
-    tensions are those of the final state.  Returns -1, or the output interval k in whose
-    sub-steps the state first became non-finite (the integration stops there).
+    (the first interval starts at the current payout p_cur, updated in place); z_tar :
+    (n_out, n_circuits) prescribed block height per circuit [m] (linear ramps), a row with NaN
+    in column 0: free block; f_hook : (n_out,) external block force [N], interpolated
+    linearly.  pbuf : (6, max(n_winches, n_circuits)), cbuf : (10, n_circuits), v1e :
+    (n_sheaves + 2 n_circuits,) scratch.  On
+    return the tensions are those of the final state.  Returns -1, or the output interval k in
+    whose sub-steps the state first became non-finite (the integration stops there).
     """
     n_out = t_out.size
-    n_w = p_cur.size
-    th = par[_P_THETA]
+    n_c = sh_off.size - 1
     _boundary(p_cur, lw, rw, pbuf[2], pbuf[3])
-    _state_tensions(sh_off, seg_off, geo, wire, afall, par, pbuf[2], pbuf[3], bvel, u, v,
-                    zw[0], zw[1], tension, trial)
+    _state_tensions(sh_off, seg_off, geo, wire, afall, par, pbuf[2], pbuf[3], bvel, u, v, zw,
+                    tension, trial, cbuf[4], False, ws[_S_TS])
     _record(0, sh_off, seg_off, afall, meas, cos_beta, zw, stuck, tension, rec_s, rec_m, rec_t,
             record_t, u, rec_u, record_u)
+    for c in range(n_c):
+        cbuf[5, c] = math.nan
     for k in range(n_out - 1):
-        dt = t_out[k + 1] - t_out[k]
-        nsub = int(math.ceil(dt / h_max - 1e-9))
-        if nsub < 1:
-            nsub = 1
-        h = dt / nsub
-        za = zw[0]
-        zb = z_tar[k + 1]
-        for s in range(nsub):
-            f0 = s / nsub
-            f1 = (s + 1) / nsub
-            for q in range(n_w):
-                dp = pay[k + 1, q] - p_cur[q]
-                pbuf[0, q] = p_cur[q] + dp * f0
-                pbuf[1, q] = p_cur[q] + dp * f1
-            _boundary(pbuf[0], lw, rw, pbuf[2], pbuf[3])
-            _boundary(pbuf[1], lw, rw, pbuf[4], pbuf[5])
-            zt = zb if math.isnan(zb) else za + (zb - za) * f1
-            fh = f_hook[k] + (f_hook[k + 1] - f_hook[k]) * (s + th) / nsub
-            chk = _substep(h, pbuf[2], pbuf[4], pbuf[3], pbuf[5], zt, fh, sh_off, seg_off, geo,
-                           wire, afall, msh, cwrap, rho, par, u, v, zw, bvel, stuck, sgn,
-                           tension, trial, ws, wh, cnt)
-            if not math.isfinite(chk):          # a NaN or inf in the state: stop at once
-                return k
-        for q in range(n_w):
-            p_cur[q] = pay[k + 1, q]
+        ok = _interval(t_out[k + 1] - t_out[k], h_max, pay[k + 1], z_tar[k + 1], cbuf[5],
+                       f_hook[k], f_hook[k + 1], p_cur, sh_off, seg_off, lw, rw, geo, wire,
+                       afall, msh, cwrap, rho, par, u, v, zw, bvel, stuck, sgn, tension, trial,
+                       cnt, pbuf, cbuf, v1e, ws[_S_G], ws[_S_TS],
+                       wh[_H_D], wh[_H_BC], wh[_H_RHS], wh[_H_FKH], wh[_H_FS], wh[_H_FN],
+                       wh[_H_CP], wh[_H_Y], wh[_H_YY])
+        if not ok:
+            return k
         _boundary(p_cur, lw, rw, pbuf[2], pbuf[3])
         _state_tensions(sh_off, seg_off, geo, wire, afall, par, pbuf[2], pbuf[3], bvel, u, v,
-                        zw[0], zw[1], tension, trial)
+                        zw, tension, trial, cbuf[4], False, ws[_S_TS])
         _record(k + 1, sh_off, seg_off, afall, meas, cos_beta, zw, stuck, tension, rec_s,
                 rec_m, rec_t, record_t, u, rec_u, record_u)
     return -1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _advance_prescribed(args, dt, pay_end, z_end, w_end, fall_force, stiffness, wire_force,
+                        pin_force):
+    """Advance one reeving with prescribed per-circuit block motion by dt [s] (coupling kernel).
+
+    Allocation-free; callable from another ``@njit`` function (a coupled loop holding several
+    cranes' ``args``).
+
+    Parameters
+    ----------
+    args : tuple
+        :meth:`ReevingModel.kernel_args` of the model (state and work arrays, updated in place).
+    dt : float
+        Interval [s], sub-stepped internally at the model's ``time_step_s``.
+    pay_end : ndarray, shape (n_winches,)
+        Winch payout at the end of the interval [m, + paying out], ramped linearly from the
+        current payout.
+    z_end : ndarray, shape (n_circuits,)
+        Block height [m, up +, reeving coordinates] seen by each circuit's falls at the end of
+        the interval; must be finite.
+    w_end : ndarray, shape (n_circuits,)
+        Their rates [m/s] at the end of the interval (cubic Hermite path within it), or all NaN
+        (``w_end[0]`` NaN: linear ramp of z within the interval).
+    fall_force, stiffness : ndarray, shape (n_circuits,), written
+        Sum of the circuit's fall tensions at the end [N] (the force its falls put on the block,
+        up), and the frictionless quasi-static tangent ``-d(fall_force)/dz`` [N/m] of the state
+        at the end, ``n_falls^2 / sum_j (1 / k_j)`` over the circuit's segments (0 if one is
+        slack).
+    wire_force, pin_force : ndarray, shape (n_sensors,), written
+        Wire force at each measuring sheave ``(T_in + T_out) / 2`` [N] and load-pin force
+        ``(T_in + T_out) cos beta`` [N] at the end.
+
+    Returns
+    -------
+    int
+        Number of stuck sheaves at the end, or -1 if ``z_end`` is not finite or the state became
+        non-finite (then the outputs are not written and the state is not usable).
+    """
+    (h_max, p_cur, sh_off, seg_off, lw, rw, geo, wire, afall, msh, cwrap, rho, par, u, v, zw,
+     bvel, stuck, sgn, tension, trial, ws, wh, cnt, pbuf, cbuf, meas_seg, cos_beta, v1e) = args
+    n_c = sh_off.size - 1
+    for c in range(n_c):
+        if not math.isfinite(z_end[c]):
+            return -1
+    ok = _interval(dt, h_max, pay_end, z_end, w_end, 0.0, 0.0, p_cur, sh_off, seg_off, lw, rw,
+                   geo, wire, afall, msh, cwrap, rho, par, u, v, zw, bvel, stuck, sgn, tension,
+                   trial, cnt, pbuf, cbuf, v1e, ws[_S_G],
+                   ws[_S_TS], wh[_H_D], wh[_H_BC], wh[_H_RHS], wh[_H_FKH], wh[_H_FS], wh[_H_FN],
+                   wh[_H_CP], wh[_H_Y], wh[_H_YY])
+    if not ok:
+        return -1
+    _boundary(p_cur, lw, rw, pbuf[2], pbuf[3])
+    _state_tensions(sh_off, seg_off, geo, wire, afall, par, pbuf[2], pbuf[3], bvel, u, v, zw,
+                    tension, trial, cbuf[4], True, ws[_S_TS])
+    for c in range(n_c):
+        f = 0.0
+        na = 0.0
+        for j in range(seg_off[c], seg_off[c + 1]):
+            f += afall[j] * tension[j]
+            na += afall[j]
+        fall_force[c] = f
+        comp = cbuf[4, c]
+        stiffness[c] = na * na / comp if na > 0.0 and comp < np.inf else 0.0
+    for s in range(meas_seg.size):
+        j = meas_seg[s]
+        tsum = tension[j] + tension[j + 1]
+        wire_force[s] = 0.5 * tsum
+        pin_force[s] = tsum * cos_beta
+    ns = 0
+    for i in range(stuck.size):
+        ns += stuck[i]
+    return ns
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _static_solve(pl, pr, f_ext_z, z_free, sh_off, seg_off, geo, wire, afall, par, u, zw, ws,
-                  wh, zero_i8, tension, max_it, tol_m):
+                  wh, zero_i8, zero_c, tension, max_it, tol_m):
     """Frictionless static equilibrium by Newton iterations (exact for the linear wire).
 
-    Segments act bilaterally here (no slack test).  Updates u and zw[0] (zw[1] is set to 0) and
-    the elastic tensions; returns (iterations, last correction [m], heave stiffness [N/m]) where
-    the heave stiffness is the Schur complement K_zz - K_zs K_ss^-1 K_sz of the tangent
-    stiffness at the state before the last correction.  zero_i8 : (n_sheaves,) int8 zeros.
+    Segments act bilaterally here (no slack test).  Updates u and zw[0] (all circuits by the
+    same correction; zw[1] is set to 0) and the elastic tensions; returns (iterations, last
+    correction [m], heave stiffness [N/m]) where the heave stiffness is the Schur complement
+    K_zz - K_zs K_ss^-1 K_sz of the tangent stiffness at the state before the last correction.
+    zero_i8 : (n_sheaves,) int8 zeros; zero_c : (n_circuits,) zeros.
     """
     n_c = sh_off.size - 1
     nonlin = par[_P_NONLIN] > 0.5
@@ -662,13 +1148,13 @@ def _static_solve(pl, pr, f_ext_z, z_free, sh_off, seg_off, geo, wire, afall, pa
         wh[_H_FKH, i] = 0.0
     while it < max_it:
         it += 1
-        z = zw[0]
         sum_ak = 0.0
         sum_at = 0.0
         for c in range(n_c):
             o = sh_off[c]
             n = sh_off[c + 1] - o
             so = seg_off[c]
+            z = zw[0, c]
             for jl in range(n + 1):
                 j = so + jl
                 ua = pl[c] if jl == 0 else u[o + jl - 1]
@@ -699,17 +1185,19 @@ def _static_solve(pl, pr, f_ext_z, z_free, sh_off, seg_off, geo, wire, afall, pa
                 wh[_H_RHS, i] = tension[jout] - tension[jin]
         rz = sum_at + f_ext_z
         dzv, kh = _solve_step(sh_off, wh[_H_LO], wh[_H_D], wh[_H_UP], wh[_H_BC], wh[_H_RHS],
-                              wh[_H_FKH], zero_i8, sum_ak, rz, z_free, 0.0, wh[_H_CP], wh[_H_Y],
-                              wh[_H_YY], wh[_H_V1])
+                              wh[_H_FKH], zero_i8, sum_ak, rz, z_free, zero_c, wh[_H_CP],
+                              wh[_H_Y], wh[_H_YY], wh[_H_V1])
         corr = abs(dzv)
         for i in range(n_sh):
             u[i] += wh[_H_V1, i]
             if abs(wh[_H_V1, i]) > corr:
                 corr = abs(wh[_H_V1, i])
-        zw[0] = z + dzv
+        for c in range(n_c):
+            zw[0, c] = zw[0, c] + dzv
         if corr < tol_m:
             break
-    zw[1] = 0.0
+    for c in range(n_c):
+        zw[1, c] = 0.0
     return it, corr, kh
 
 
@@ -800,10 +1288,11 @@ class ReevingModel:
         p[_P_MAXIT] = solver.max_active_set_iterations
         p[_P_TOL] = solver.stick_tolerance
         p[_P_ZFREE] = 1.0 if t.falls > 0 else 0.0
+        p[_P_ALLPI] = 1.0 if np.all(self._cwrap == -1.0) else 0.0     # all wraps 180 deg
         # state
         self._u = np.zeros(n_sh)
         self._v = np.zeros(n_sh)
-        self._zw = np.zeros(2)
+        self._zw = np.zeros((2, n_c))            # block z [m], w [m/s] seen by each circuit
         self._bvel = np.zeros((2, n_c))
         self._stuck = np.zeros(n_sh, dtype=np.int8)
         self._sgn = np.zeros(n_sh, dtype=np.int8)
@@ -821,6 +1310,13 @@ class ReevingModel:
         self._pr = np.zeros(n_c)
         self._rec_t_dummy = np.zeros((1, 1))
         self._zero_i8 = np.zeros(n_sh, dtype=np.int8)
+        self._zero_c = np.zeros(n_c)
+        self._cbuf = np.zeros((10, n_c))
+        self._v1e = np.zeros(n_sh + 2 * n_c)
+        self._seg_circ = np.repeat(np.arange(n_c), np.diff(self._seg_off))
+        self._meas_seg = np.array([t.sheave_segments(int(i))[0] for i in self._meas],
+                                  dtype=np.int64)
+        self._n_falls_c = np.bincount(self._seg_circ, weights=self._afall, minlength=n_c)
         self.load_mass_kg = 0.0
         self._set_mass(0.0)
         self.heave_stiffness_N_per_m = float("nan")
@@ -862,8 +1358,8 @@ class ReevingModel:
         _boundary(self._payout, self._lw, self._rw, self._pl, self._pr)
         _, _, kh = _static_solve(self._pl, self._pr, 0.0, self._par[_P_ZFREE] > 0.5,
                                  self._sh_off, self._seg_off, self._geo, self._wire, self._afall,
-                                 self._par, u, zw, self._ws, self._wh, self._zero_i8, ten, 1,
-                                 np.inf)
+                                 self._par, u, zw, self._ws, self._wh, self._zero_i8,
+                                 self._zero_c, ten, 1, np.inf)
         if not kh > 0.0:
             return float(kh), 0.0
         wh = self._wh
@@ -885,7 +1381,8 @@ class ReevingModel:
         for _ in range(12):
             rhs[:] = m_sh * x
             yz, _ = _solve_step(self._sh_off, wh[_H_LO], d_shift, wh[_H_UP], wh[_H_BC], rhs,
-                                zero, self._zero_i8, dz_shift, m_z * xz, True, 0.0, wh[_H_CP],
+                                zero, self._zero_i8, dz_shift, m_z * xz, True, self._zero_c,
+                                wh[_H_CP],
                                 wh[_H_Y], wh[_H_YY], y)
             # Rayleigh quotient: y^T K y / y^T M y = sigma + y^T M x / y^T M y
             omega2 = sigma + (float(np.dot(y, rhs)) + yz * m_z * xz) / (
@@ -944,7 +1441,7 @@ class ReevingModel:
         falls = self._afall > 0.0
         if not np.any(falls):
             return float("nan")
-        return float(np.mean(self._geo[falls]) - self._zw[0])
+        return float(np.mean(self._geo[falls] - self._zw[0, self._seg_circ[falls]]))
 
     def set_hoist_length(self, hoist_length_m: float) -> None:
         """Re-base the hoist length (boom tip to block) without changing any tension.
@@ -970,7 +1467,7 @@ class ReevingModel:
                 ub = self._pr[c] if jl == n else self._u[o + jl]
                 du = ua - ub
                 length = self._wire[j] + du
-                eps = (self._geo[j] - self._wire[j] - du - self._zw[0]) / length
+                eps = (self._geo[j] - self._wire[j] - du - self._zw[0, c]) / length
                 self._geo[j] += d
                 self._wire[j] += d / (1.0 + eps)
         self._update_tensions()
@@ -988,9 +1485,9 @@ class ReevingModel:
         if sheave_velocity_m_per_s is not None:
             self._v[:] = np.asarray(sheave_velocity_m_per_s, dtype=float)
         if block_z_m is not None:
-            self._zw[0] = float(block_z_m)
+            self._zw[0, :] = block_z_m
         if block_velocity_m_per_s is not None:
-            self._zw[1] = float(block_velocity_m_per_s)
+            self._zw[1, :] = block_velocity_m_per_s
         if stuck is not None:
             self._stuck[:] = np.asarray(stuck, dtype=bool).astype(np.int8)
         if winch_payout_m is not None:
@@ -1002,7 +1499,8 @@ class ReevingModel:
         _boundary(self._payout, self._lw, self._rw, self._pl, self._pr)
         _state_tensions(self._sh_off, self._seg_off, self._geo, self._wire, self._afall,
                         self._par, self._pl, self._pr, self._bvel, self._u, self._v,
-                        self._zw[0], self._zw[1], self._tension, self._trial)
+                        self._zw, self._tension, self._trial, self._cbuf[4], True,
+                        self._ws[_S_TS])
 
     def _check_payout(self, p) -> np.ndarray:
         a = np.asarray(p, dtype=float).reshape(-1)
@@ -1039,7 +1537,8 @@ class ReevingModel:
         it, corr, kh = _static_solve(self._pl, self._pr, f_ext, self._par[_P_ZFREE] > 0.5,
                                      self._sh_off, self._seg_off, self._geo, self._wire,
                                      self._afall, self._par, self._u, self._zw, self._ws,
-                                     self._wh, self._zero_i8, self._tension, 50, 1e-13)
+                                     self._wh, self._zero_i8, self._zero_c, self._tension, 50,
+                                     1e-13)
         if not corr < 1e-9:
             raise RuntimeError(f"static equilibrium did not converge (last correction {corr} m)")
         self._v[:] = 0.0
@@ -1052,20 +1551,104 @@ class ReevingModel:
         self._set_damping_from_state()
 
     # ---------------------------------------------------------------- stepping
-    def step(self, dt_s: float, winch_payout_m, *, block_z_m: float | None = None,
+    def step(self, dt_s: float, winch_payout_m, *, block_z_m=None,
              hook_force_N: float | None = None) -> None:
         """Advance by ``dt_s`` [s] to the payout ``winch_payout_m`` [m] (shape (n_winches,)).
 
         The payout is ramped linearly from its current value over ceil(dt / h) internal steps.
-        ``block_z_m`` prescribes the block height at the end of the interval (ramped; case b);
-        ``hook_force_N`` [N, up +] sets the external block force (ramped from its last value;
-        case c), otherwise it keeps its last value.
+        ``block_z_m`` [m] (float, or shape (n_circuits,) per circuit) prescribes the block height
+        at the end of the interval (ramped; case b); ``hook_force_N`` [N, up +] sets the
+        external block force (ramped from its last value; case c), otherwise it keeps its last
+        value.
         """
+        n_c = self.topology.n_circuits
+        zt = None
+        if block_z_m is not None:
+            zt = np.full((2, n_c), np.nan)
+            zt[1] = np.broadcast_to(np.asarray(block_z_m, dtype=float), (n_c,))
         self.run(np.array([self._time, self._time + float(dt_s)]),
                  np.vstack([self._payout, self._check_payout(winch_payout_m)]),
-                 block_z_m=None if block_z_m is None else np.array([np.nan, block_z_m]),
+                 block_z_m=zt,
                  hook_force_N=None if hook_force_N is None else
                  np.array([self._hook, hook_force_N]), _record=False)
+
+    # ---------------------------------------------------------------- coupling kernel
+    def kernel_args(self) -> tuple:
+        """The state, parameter and work arrays of this model for :func:`_advance_prescribed`.
+
+        The tuple holds references to the model's own arrays (no copies): a numba loop that
+        advances it changes this model's state, and the Python accessors (tensions, stuck flags,
+        ``block_z_m`` ...) read the result.  Order (all float64 unless noted; n_c circuits, n_sh
+        sheaves, n_seg segments, n_w winches, n_s sensors)::
+
+            (h_max [s] float, payout (n_w,), sheave_offset int64 (n_c+1,),
+             segment_offset int64 (n_c+1,), left_winch int64 (n_c,), right_winch int64 (n_c,),
+             geometric_length (n_seg,), wire_length (n_seg,), is_fall (n_seg,),
+             sheave_mass (n_sh,), cos_wrap (n_sh,), friction_arm_ratio (n_sh,), params (17,),
+             u (n_sh,), v (n_sh,), zw (2, n_c), boundary_velocity (2, n_c), stuck int8 (n_sh,),
+             slip_sign int8 (n_sh,), tension (n_seg,), trial_tension (n_seg,), ws (2, n_seg),
+             wh (12, n_sh), counters int64 (4,), pbuf (6, max(n_w, n_c)), cbuf (10, n_c),
+             measuring_in_segment int64 (n_s,), cos_beta float, v1e (n_sh + 2 n_c,))
+
+        Re-fetch it after changing the solver settings (h_max is a copy of
+        ``solver.time_step_s``); everything else is updated in place by the model's methods.
+        The model's ``time_s`` is not advanced by the kernel.
+        """
+        return (float(self.solver.time_step_s), self._payout, self._sh_off, self._seg_off,
+                self._lw, self._rw, self._geo, self._wire, self._afall, self._msh, self._cwrap,
+                self._rho, self._par, self._u, self._v, self._zw, self._bvel, self._stuck,
+                self._sgn, self._tension, self._trial, self._ws, self._wh, self._cnt,
+                self._pbuf, self._cbuf, self._meas_seg, self._cos_beta, self._v1e)
+
+    def step_prescribed(self, dt_s: float, winch_payout_m, block_z_m,
+                        block_velocity_m_per_s=None) -> CircuitForces:
+        """Advance by ``dt_s`` [s] with prescribed per-circuit block heights (Python wrapper).
+
+        Calls the coupling kernel :func:`_advance_prescribed` once (what a coupled numba loop
+        does per crane and interval) and returns its outputs.
+
+        Parameters
+        ----------
+        dt_s : float
+            Interval [s] (sub-stepped at ``solver.time_step_s``).
+        winch_payout_m : array_like, shape (n_winches,)
+            Payout at the end of the interval [m], ramped linearly.
+        block_z_m : float or array_like, shape (n_circuits,)
+            Block height seen by each circuit's falls at the end [m, up +] (with block rotation
+            ``z_block +- lever_arm * tilt`` per equalizer group; Thialf circuit c = sensor c+1).
+        block_velocity_m_per_s : float or array_like, shape (n_circuits,), optional
+            Their rates at the end [m/s]: the heights follow a cubic Hermite curve within the
+            interval.  Not given: linear ramp (as :meth:`step` with ``block_z_m``).
+
+        Returns
+        -------
+        CircuitForces
+        """
+        n_c = self.topology.n_circuits
+        z = np.ascontiguousarray(np.broadcast_to(np.asarray(block_z_m, dtype=float), (n_c,)))
+        if not np.all(np.isfinite(z)):
+            raise ValueError("block_z_m must be finite")
+        if block_velocity_m_per_s is None:
+            w = np.full(n_c, np.nan)
+        else:
+            w = np.ascontiguousarray(np.broadcast_to(
+                np.asarray(block_velocity_m_per_s, dtype=float), (n_c,)))
+            if not np.all(np.isfinite(w)):
+                raise ValueError("block_velocity_m_per_s must be finite")
+        if not dt_s > 0.0:
+            raise ValueError("dt_s must be > 0")
+        pay = self._check_payout(winch_payout_m)
+        ns = self.topology.n_sensors
+        out = CircuitForces(np.zeros(n_c), np.zeros(n_c), np.zeros(ns), np.zeros(ns), 0)
+        n_stuck = _advance_prescribed(self.kernel_args(), float(dt_s), pay, z, w,
+                                      out.fall_force_N, out.stiffness_N_per_m,
+                                      out.measuring_wire_force_N, out.pin_force_N)
+        if n_stuck < 0:
+            raise FloatingPointError(f"non-finite state within t = {self._time:.6g} .. "
+                                     f"{self._time + dt_s:.6g} s (block z {z.tolist()})")
+        self._time += float(dt_s)
+        return CircuitForces(out.fall_force_N, out.stiffness_N_per_m,
+                             out.measuring_wire_force_N, out.pin_force_N, int(n_stuck))
 
     def run(self, t_s, winch_payout_m, *, block_z_m=None, hook_force_N=None,
             record_tensions: bool = False, record_sheaves: bool = False,
@@ -1079,8 +1662,11 @@ class ReevingModel:
         winch_payout_m : array_like, shape (n_t, n_winches)
             Payout per winch [m, + paying out], linear between output times.  The first
             interval starts from the model's current payout.
-        block_z_m : array_like, shape (n_t,), optional
-            Prescribed block height [m] (NaN entries: free).  Not given: free block.
+        block_z_m : array_like, shape (n_t,) or (n_t, n_circuits), optional
+            Prescribed block height [m], linear between output times; per circuit: the height
+            seen by each circuit's falls (block rotation).  NaN entries (column 0): free
+            block in that interval (a free block keeps the circuits' height differences).  Not
+            given: free block.
         hook_force_N : array_like, shape (n_t,), optional
             External force on the block [N, up +].  Not given: the last value is held.
         record_tensions : bool
@@ -1100,8 +1686,14 @@ class ReevingModel:
         if pay.shape[1] != self.topology.n_winches or not np.all(np.isfinite(pay)):
             raise ValueError(f"winch_payout_m must be finite with shape ({n_t}, "
                              f"{self.topology.n_winches})")
-        zt = (np.full(n_t, np.nan) if block_z_m is None
-              else np.ascontiguousarray(block_z_m, dtype=float).reshape(n_t))
+        n_c = self.topology.n_circuits
+        if block_z_m is None:
+            zt = np.full((n_t, n_c), np.nan)
+        else:
+            zt = np.asarray(block_z_m, dtype=float)
+            if zt.ndim == 1:
+                zt = np.repeat(zt.reshape(n_t, 1), n_c, axis=1)
+            zt = np.ascontiguousarray(zt.reshape(n_t, n_c))
         fh = (np.full(n_t, self._hook) if hook_force_N is None
               else np.ascontiguousarray(hook_force_N, dtype=float).reshape(n_t))
         if not np.all(np.isfinite(fh)):
@@ -1120,13 +1712,16 @@ class ReevingModel:
                    self._seg_off, self._lw, self._rw, self._geo, self._wire, self._afall,
                    self._msh, self._cwrap, self._rho, self._par, self._u, self._v, self._zw,
                    self._bvel, self._stuck, self._sgn, self._tension, self._trial, self._ws,
-                   self._wh, self._cnt, self._pbuf, self._meas, self._cos_beta, rec_s, rec_m, rec_t,
+                   self._wh, self._cnt, self._pbuf, self._cbuf, self._v1e, self._meas,
+                   self._cos_beta, rec_s,
+                   rec_m, rec_t,
                    bool(record_tensions), rec_u, bool(record_sheaves))
         if bad >= 0:
             self._time = float(t[bad])
             raise FloatingPointError(
                 f"non-finite state within t = {t[bad]:.6g} .. {t[bad + 1]:.6g} s (block z "
-                f"{self._zw[0]!r}, payout {self._payout.tolist()}, hook force {fh[bad]!r} N)")
+                f"{self._zw[0].tolist()!r}, payout {self._payout.tolist()}, hook force "
+                f"{fh[bad]!r} N)")
         self._hook = float(fh[-1])
         self._time = float(t[-1])
         if not _record:
@@ -1155,12 +1750,29 @@ class ReevingModel:
     @property
     def block_z_m(self) -> float:
         """Block height [m, up +] (0: unstressed reeving at zero payout)."""
-        return float(self._zw[0])
+        return float(self._zw[0, 0])
+
+    def circuit_block_z_m(self) -> np.ndarray:
+        """Block height seen by each circuit's falls [m], shape (n_circuits,)."""
+        return self._zw[0].copy()
+
+    def circuit_fall_force_N(self) -> np.ndarray:
+        """Sum of each circuit's fall tensions [N], shape (n_circuits,)."""
+        return np.bincount(self._seg_circ, weights=self._afall * self._tension,
+                           minlength=self.topology.n_circuits)
+
+    def circuit_stiffness_N_per_m(self) -> np.ndarray:
+        """Frictionless quasi-static tangent ``-d(fall force)/dz`` per circuit [N/m] (as in
+        :class:`CircuitForces`), shape (n_circuits,), of the current state."""
+        self._update_tensions()
+        comp = self._cbuf[4]
+        ok = (self._n_falls_c > 0.0) & np.isfinite(comp)
+        return np.where(ok, self._n_falls_c ** 2 / np.where(ok, comp, 1.0), 0.0)
 
     @property
     def block_velocity_m_per_s(self) -> float:
         """Block velocity [m/s, up +]."""
-        return float(self._zw[1])
+        return float(self._zw[1, 0])
 
     @property
     def hook_force_N(self) -> float:
