@@ -21,7 +21,6 @@ import argparse
 import json
 import math
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -36,22 +35,10 @@ from hoist_estimator.models import coupled_lift  # noqa: E402
 from hoist_estimator.physics.sheave_chain import _advance_prescribed  # noqa: E402
 from hoist_estimator.simulation.schedule import alternating_operations, payout_history  # noqa
 from hoist_estimator.simulation.scenarios import SeaState, vessel_motion  # noqa: E402
+from machine import machine  # noqa: E402  (benchmarks/machine.py)
 
 RESULTS = Path(__file__).resolve().parent / "results" / "coupled.json"
 
-
-def machine() -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"platform": platform.platform(), "python": platform.python_version(),
-            "cpu_count": os.cpu_count(), "cpu_model": cpu,
-            "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None}
 
 
 def pin_one_core() -> int | None:

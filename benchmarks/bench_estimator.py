@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import tempfile
 import time
 from pathlib import Path
@@ -31,21 +29,10 @@ from hoist_estimator.io.config import load_config
 from hoist_estimator.io.recording_bag import read_recording, write_recording
 from hoist_estimator.simulation.crane_ops import CraneOpsScenario, simulate_crane_ops
 from hoist_estimator.simulation.schedule import alternating_operations
+from machine import machine  # noqa: E402  (benchmarks/machine.py)
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
-
-def machine() -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cpus": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version()}
 
 
 def make_plant(cfg, cranes, kind):
@@ -136,7 +123,7 @@ def main() -> int:
     (RESULTS / f"estimator_{args.plant}.json").write_text(json.dumps(out, indent=2) + "\n")
     m = out["machine"]
     L = out["latency_us"]
-    print(f"machine: {m['cpu']}, {m['cpus']} cpus, {m['platform']}")
+    print(f"machine: {m['cpu_model']}, {m['cpu_count']} cpus, {m['platform']}")
     print(f"plant {args.plant}, two cranes, {out['inputs_per_s']} inputs/s")
     print(f"per-input latency: all p50 {L['all_inputs_p50']:.0f} us, p99 "
           f"{L['all_inputs_p99']:.0f} us; ticks p50 {L['ticks_p50']:.0f} us, p99 "

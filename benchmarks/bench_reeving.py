@@ -35,7 +35,6 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMB
 
 import argparse  # noqa: E402
 import json  # noqa: E402
-import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -50,30 +49,13 @@ from hoist_estimator.physics.friction import FrictionParameters  # noqa: E402
 from hoist_estimator.physics.reeving import ReevingGeometry, build_reeving  # noqa: E402
 from hoist_estimator.physics.sheave_chain import (ReevingModel, SolverSettings,  # noqa: E402
                                                   payout_ramp_m)
+from machine import machine  # noqa: E402  (benchmarks/machine.py)
 
 G = 9.81
 LOAD_KG = 3000e3
 COULOMB = FrictionParameters(mu_kin=0.261, mu_stat=0.261)
 THESIS = FrictionParameters()
 
-
-def machine() -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = None
-    try:
-        load = os.getloadavg()[0]
-    except OSError:
-        pass
-    return {"platform": platform.platform(), "python": platform.python_version(),
-            "cpu_count": os.cpu_count(), "cpu_model": cpu, "node": platform.node(),
-            "load_average_1min_at_start": load}
 
 
 def operations(t: np.ndarray) -> np.ndarray:
