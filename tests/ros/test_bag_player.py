@@ -195,7 +195,9 @@ def test_ctrl_c_stops_cleanly_and_reports_counts(bag, scripts_env):
     path, _ = bag
     proc = spawn("hoist_cli.py", "play", str(path), "--rate", "4", "--loop", "--json",
                  env=scripts_env)
-    time.sleep(2.5)
+    # a cold start (imports, rclpy, reading the bag) can take ~2 s on a loaded machine;
+    # interrupt well after playing began (0.75 s per pass at rate 4)
+    time.sleep(6.0)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=20)
     assert proc.returncode == 130, err[-2000:]
