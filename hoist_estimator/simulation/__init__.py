@@ -3,4 +3,4 @@ models into a :class:`~hoist_estimator.simulation.recording.Recording` (arrays, 
 float seconds). ROS-free; :mod:`hoist_estimator.io.recording_bag` writes a recording to a bag.
 """
 
-__all__ = ["recording", "sensors", "schedule", "crane_ops"]
+__all__ = ["recording", "sensors", "schedule", "crane_ops", "scenarios", "friction_study"]
