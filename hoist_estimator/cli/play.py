@@ -92,7 +92,20 @@ def run(args: argparse.Namespace) -> int:
         delay=args.delay,
         wait_for_subscribers=args.wait_subscribers,
     )
-    stats = player.play()
+    # Ctrl-C (and SIGTERM) ask the player to stop at its next message instead of raising
+    # KeyboardInterrupt wherever the main thread is (possibly inside rclpy's C code, where it
+    # was seen to hang the process); the player then reports and returns interrupted.
+    import signal
+
+    def _request_stop(signum, frame):
+        player.stop()
+
+    previous = {sig: signal.signal(sig, _request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        stats = player.play()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     if args.wait_subscribers and stats.subscribers_matched is False:
         print(
             f"hoist-estimator play: warning: not every topic had a subscriber after "
