@@ -19,7 +19,6 @@ import numpy as np
 
 from hoist_estimator.estimation.replay import replay, truth_errors
 from hoist_estimator.io.config import load_config
-from hoist_estimator.simulation.recording import Recording
 from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -38,7 +37,7 @@ def main() -> int:
     t0 = time.perf_counter()
     rec, _ = simulate_lift(cfg, sc)
     t_sim = time.perf_counter() - t0
-    sensors = Recording(rec.t0_ns, rec.mru, rec.pins, rec.states, [], rec.meta)
+    sensors = rec.without_truth()
     t0 = time.perf_counter()
     res = replay(cfg, sensors)
     t_rep = time.perf_counter() - t0

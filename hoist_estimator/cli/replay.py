@@ -68,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
     from hoist_estimator.io.recording_bag import read_recording
 
     cfg = load_config(args.config)
-    rec = read_recording(args.bag)
+    full = read_recording(args.bag, include_truth=True)
+    rec = full.without_truth()  # the estimator never sees /truth
     if args.out:
         _check_out(args.out, args.overwrite)
     tty = sys.stderr.isatty() and not args.json
@@ -83,12 +84,7 @@ def run(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - t0
     if tty:
         print(file=sys.stderr)
-    truth = None
-    try:
-        full = read_recording(args.bag, include_truth=True)
-        truth = full if full.truth else None
-    except Exception:  # truth is optional
-        truth = None
+    truth = full if full.truth else None
     errors = truth_errors(result, truth) if truth is not None else {}
     duration = max((p.t_s[-1] for p in rec.pins if p.t_s.size), default=0.0)
     g = cfg.gravity_m_per_s2

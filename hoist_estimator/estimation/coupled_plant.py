@@ -85,7 +85,7 @@ class CoupledPlant:
         self._sample = self._lift.sample()
         self._static = self._lift.static_hook_load_N()
 
-    def advance(self, t_s, vessel, payout_m, static_load_N=None) -> None:
+    def advance(self, t_s, vessel, payout_m) -> None:
         """Step to ``t_s``. Between two MRU samples the vessel follows a cubic Hermite path
         through both samples' displacements and rates (accelerations linear): a linear ramp
         of the displacements kinks the forcing at every sample, and the stiff hoist system

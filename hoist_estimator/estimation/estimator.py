@@ -306,9 +306,9 @@ class Estimator:
             return out
         payouts = {c.name: self._payout(c, t) for c in self._cranes.values()
                    if c.state is not None}
-        # The model carries its own hung load; feeding the estimate back (static_load_N)
-        # closed a loop through the heave mode that went unstable in tests: left for later.
-        self.plant.advance(t, self._vessel(t), payouts, None)
+        # The model carries the load it was hung with (re-hung outside ``reset_band``); feeding
+        # the estimate back every tick closed an unstable loop through the heave mode.
+        self.plant.advance(t, self._vessel(t), payouts)
         rehang = {}
         for c in self._cranes.values():
             model = self.plant.output(c.name)

@@ -75,14 +75,10 @@ class Plant(Protocol):
         winches at ``payout_m`` (frictionless equilibrium: every sheave stuck)."""
 
     def advance(self, t_s: float, vessel: np.ndarray | None,
-                payout_m: dict[str, np.ndarray],
-                static_load_N: dict[str, float] | None = None) -> None:
+                payout_m: dict[str, np.ndarray]) -> None:
         """Step the model to ``t_s`` [s]: vessel heave/roll/pitch and their rates and
-        accelerations at ``t_s`` (shape (9,), or None for a vessel at rest), the winch
-        payouts [m] at ``t_s`` (ramped from the previous call), and the estimated static hook
-        loads [N]: the model carries them (the difference to its hanging mass as an external
-        force on the load), so a load that changes while the sheaves stick is under-read by
-        the model's pins as by the real ones."""
+        accelerations at ``t_s`` (shape (9,), or None for a vessel at rest) and the winch
+        payouts [m] at ``t_s`` (ramped from the previous call)."""
 
     def output(self, crane: str) -> PlantOutput:
         """The prediction for ``crane`` at the current model time."""
@@ -110,7 +106,6 @@ class ReevingPlant:
             self._models[c] = model
             self._topo[c] = topo
             self._load_kg[c] = 0.0
-        self._extra_N = {c: 0.0 for c in self.cranes}
         self._t = 0.0
 
     def falls(self, crane: str) -> int:
@@ -125,21 +120,15 @@ class ReevingPlant:
             model = self._models[c]
             model.set_state(winch_payout_m=np.asarray(payout_m[c], dtype=float))
             self._load_kg[c] = max(float(hook_static_N[c]) / g, 0.0)
-            self._extra_N[c] = 0.0
             model.settle_static(self._load_kg[c])
         self._t = float(t_s)
 
-    def advance(self, t_s, vessel, payout_m, static_load_N=None) -> None:
+    def advance(self, t_s, vessel, payout_m) -> None:
         dt = float(t_s) - self._t
         if dt <= 0.0:
             return
-        g = self.cfg.gravity_m_per_s2
         for c in self.cranes:
-            extra = None
-            if static_load_N is not None and c in static_load_N:
-                self._extra_N[c] = float(static_load_N[c]) - self._load_kg[c] * g
-                extra = -self._extra_N[c]
-            self._models[c].step(dt, np.asarray(payout_m[c], dtype=float), hook_force_N=extra)
+            self._models[c].step(dt, np.asarray(payout_m[c], dtype=float))
         self._t = float(t_s)
 
     def output(self, crane: str) -> PlantOutput:
@@ -147,11 +136,8 @@ class ReevingPlant:
         g = self.cfg.gravity_m_per_s2
         f = m.fall_force_sum_N()
         load = self._load_kg[crane]
-        extra = self._extra_N[crane]
-        # hook load = m_load (g + a) + F_extra, with m_tot a = F_falls - m_tot g - F_extra
-        hook = (load * (f - extra) / m.suspended_mass_kg + extra
-                if m.suspended_mass_kg > 0 else 0.0)
+        # hook load = m_load (g + a), with m_tot a = F_falls - m_tot g
+        hook = load * f / m.suspended_mass_kg if m.suspended_mass_kg > 0 else 0.0
         falls = m.fall_tensions_N()
         return PlantOutput(self._t, float(f), m.measuring_wire_force_N(), float(hook),
-                           float(load * g + extra), float(np.min(falls)),
-                           bool(np.all(m.stuck())))
+                           float(load * g), float(np.min(falls)), bool(np.all(m.stuck())))

@@ -143,6 +143,11 @@ class Recording:
                 names.append(s.crane)
         return names
 
+    def without_truth(self) -> Recording:
+        """The same recording with the simulator's truth left out: what a vessel records, the
+        only input the estimator, calibration and diagnosis are given."""
+        return Recording(self.t0_ns, self.mru, self.pins, self.states, [], self.meta)
+
     def pin(self, crane: str, sensor_id: int) -> PinStream:
         """The stream of one pin (KeyError if absent)."""
         for p in self.pins:

@@ -33,11 +33,7 @@ def ops_recording():
 @pytest.fixture(scope="module")
 def ops_result(ops_recording):
     rec, _ = ops_recording
-    return replay(CFG, _sensors_only(rec))
-
-
-def _sensors_only(rec: Recording) -> Recording:
-    return Recording(rec.t0_ns, rec.mru, rec.pins, rec.states, [], rec.meta)
+    return replay(CFG, rec.without_truth())
 
 
 def test_static_load_within_half_a_percent_after_hoists_and_lowers(ops_recording, ops_result):
@@ -81,7 +77,7 @@ def test_live_correction_factor_tracks_the_truth(ops_recording, ops_result):
 
 def test_replay_is_deterministic_and_arrival_order_does_not_matter(ops_recording):
     rec, _ = ops_recording
-    short = _cut(_sensors_only(rec), 120.0)
+    short = _cut(rec.without_truth(), 120.0)
     a = replay(CFG, short).estimates["ps"]
     b = replay(CFG, short).estimates["ps"]
     for key in ("hook_load_N", "static_load_N", "plc_load_N", "correction_factor"):
@@ -121,7 +117,7 @@ def _cut(rec: Recording, t_end: float) -> Recording:
                      [c(t) for t in rec.truth], rec.meta)
 
 
-@pytest.mark.xfail(reason="measured: OVERLOAD 1.7 s after the truth crosses (estimate lags "
+@pytest.mark.xfail(reason="measured: OVERLOAD 2.5 s after the truth crosses (estimate lags "
                           "~2 % while the load grows during a hoist); issue #5 asks 1 s",
                    strict=False)
 def test_overload_raised_within_one_second_of_the_truth_crossing():
@@ -137,7 +133,7 @@ def test_overload_raised_within_one_second_of_the_truth_crossing():
     sc = CraneOpsScenario(150.0, {"ps": hoist}, {"ps": 5800e3}, seed=3,
                           extra_load_N={"ps": extra})
     rec = simulate_crane_ops(CFG, sc)
-    res = replay(CFG, _sensors_only(rec))
+    res = replay(CFG, rec.without_truth())
     truth = rec.truth_of("ps")
     limit = CFG.alarms.overload_fraction * rated
     t_cross = float(truth.t_s[np.argmax(truth.hook_load_N > limit)])
