@@ -16,5 +16,11 @@ hook_load_estimator:
     reorder_latency_s: 0.25
     # Period of /diagnostics and of the staleness check [s].
     diagnostics_period_s: 1.0
+    # [ADVANCED] Input time runs on with the clock (to release held inputs and flag stale ones
+    # once every input stopped) only after no message arrived for this long [s].
+    idle_grace_s: 1.0
+    # [ADVANCED] History depth of the best-effort sensor subscriptions [messages]; 100 holds
+    # 1 s of inputs, so a short pause of the node loses none.
+    input_queue_depth: 100
     # Standard: take time from /clock (bag replay with --clock).
     use_sim_time: false

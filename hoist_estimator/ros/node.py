@@ -21,6 +21,13 @@ reorder_latency_s (float, 0.25 s; [ADVANCED])
     Inputs are applied in header-stamp order once a newer stamp is this far ahead.
 diagnostics_period_s (float, 1.0 s)
     Period of /diagnostics and of the staleness check.
+idle_grace_s (float, 1.0 s; [ADVANCED])
+    Input time is extrapolated with the clock (to release held inputs and detect stale ones
+    when every input stopped) only after no message arrived for this long: a node that falls
+    briefly behind its queue must not declare the queued messages late.
+input_queue_depth (int, 100; [ADVANCED])
+    History depth of the sensor subscriptions (best effort, REP 2003): 1 s of inputs at
+    100 msg/s, so a pause of the node (GC, a re-hang of the model) loses no sample.
 use_sim_time (bool, false)
     Standard ROS parameter; the staleness clock then follows /clock.
 
@@ -91,8 +98,8 @@ class HookLoadEstimatorNode:
     diagnostics_period_s : float
     """
 
-    def __init__(self, node, estimator: Estimator, cranes, diagnostics_period_s: float = 1.0
-                 ) -> None:
+    def __init__(self, node, estimator: Estimator, cranes, diagnostics_period_s: float = 1.0,
+                 idle_grace_s: float = 1.0, input_queue_depth: int = 100) -> None:
         self.node = node
         self.est = estimator
         self.cranes = tuple(cranes)
@@ -102,15 +109,17 @@ class HookLoadEstimatorNode:
         self._last_input_wall = None
         self.epoch = Epoch()
         self.published = 0
+        self.received = 0
+        self.idle_grace_s = float(idle_grace_s)
+        qos_in = sensor_qos(depth=int(input_queue_depth))
         self._subs = [node.create_subscription(VesselMotion, "/mru/motion", self._on_mru,
-                                               sensor_qos())]
+                                               qos_in)]
         self._est_pub, self._alarm_pub = {}, {}
         for c in self.cranes:
             self._subs.append(node.create_subscription(
-                LoadPin, f"/crane/{c}/load_pin", lambda m, c=c: self._on_pin(m, c), sensor_qos()))
+                LoadPin, f"/crane/{c}/load_pin", lambda m, c=c: self._on_pin(m, c), qos_in))
             self._subs.append(node.create_subscription(
-                CraneState, f"/crane/{c}/state", lambda m, c=c: self._on_state(m, c),
-                sensor_qos()))
+                CraneState, f"/crane/{c}/state", lambda m, c=c: self._on_state(m, c), qos_in))
             self._est_pub[c] = node.create_publisher(HookLoadEstimate, f"/crane/{c}/hook_load",
                                                      estimate_qos())
             self._alarm_pub[c] = node.create_publisher(HookLoadAlarm, f"/crane/{c}/alarm",
@@ -142,6 +151,7 @@ class HookLoadEstimatorNode:
     def _push(self, sample) -> None:
         if self._last_input_s is None:
             self.log.info(f"first input {type(sample).__name__} at {sample.t_s:.3f} s")
+        self.received += 1
         self.est.push(sample)
         if math.isfinite(sample.t_s):
             if self._last_input_s is None or sample.t_s > self._last_input_s:
@@ -150,10 +160,12 @@ class HookLoadEstimatorNode:
         self._publish(self.est.process())
 
     def _now_s(self) -> float | None:
-        """Input time now: the newest stamp plus the clock time since it arrived."""
+        """Input time now: the newest stamp, plus the clock time since it arrived beyond
+        ``idle_grace_s`` (while messages flow, input time is what their stamps say)."""
         if self._last_input_s is None:
             return None
-        return self._last_input_s + (time.monotonic() - self._last_input_wall)
+        quiet = time.monotonic() - self._last_input_wall
+        return self._last_input_s + max(0.0, quiet - self.idle_grace_s)
 
     def _on_timer(self) -> None:
         try:
@@ -242,6 +254,8 @@ def run_node(args) -> int:
         node.declare_parameter("plant", "coupled")
         node.declare_parameter("reorder_latency_s", 0.25)
         node.declare_parameter("diagnostics_period_s", 1.0)
+        node.declare_parameter("idle_grace_s", 1.0)
+        node.declare_parameter("input_queue_depth", 100)
         cfg = load_config(node.get_parameter("config_file").value or None)
         cranes = [c for c in node.get_parameter("cranes").value if c] or list(cfg.cranes)
         settings = EstimatorSettings(
@@ -251,8 +265,10 @@ def run_node(args) -> int:
             node.get_logger().info("loading the model ...")
             plant.warm_up()
         est = Estimator(cfg, plant, settings)
-        shell = HookLoadEstimatorNode(node, est, cranes,
-                                      float(node.get_parameter("diagnostics_period_s").value))
+        shell = HookLoadEstimatorNode(
+            node, est, cranes, float(node.get_parameter("diagnostics_period_s").value),
+            idle_grace_s=float(node.get_parameter("idle_grace_s").value),
+            input_queue_depth=int(node.get_parameter("input_queue_depth").value))
         node.get_logger().info(f"hook_load_estimator: cranes {', '.join(cranes)}, "
                                f"config {node.get_parameter('config_file').value}")
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
@@ -261,7 +277,8 @@ def run_node(args) -> int:
             executor.spin()
         except KeyboardInterrupt:
             pass
-        node.get_logger().info(f"published {shell.published} estimates")
+        node.get_logger().info(f"received {shell.received} inputs, {est.late_dropped} late "
+                               f"(dropped); published {shell.published} estimates")
     finally:
         node.destroy_node()
         context.try_shutdown()

@@ -51,12 +51,18 @@ def _profile(
     )
 
 
-def sensor_qos() -> QoSProfile:
-    """SensorDataQoS: best effort, volatile, keep last 5 (``rmw_qos_profile_sensor_data``)."""
+def sensor_qos(depth: int | None = None) -> QoSProfile:
+    """SensorDataQoS: best effort, volatile, keep last 5 (``rmw_qos_profile_sensor_data``).
+
+    ``depth`` overrides the history depth (a local setting of the reader or writer; it does not
+    affect QoS matching): the node's subscriptions keep more so a short pause loses nothing.
+    """
     preset = qos_profile_sensor_data
+    if depth is not None and depth < 1:
+        raise ValueError(f"depth must be >= 1, got {depth}")
     return QoSProfile(
         history=preset.history,
-        depth=preset.depth,
+        depth=preset.depth if depth is None else int(depth),
         reliability=preset.reliability,
         durability=preset.durability,
     )

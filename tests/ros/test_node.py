@@ -81,6 +81,8 @@ def test_live_replay_matches_offline_replay(bag, ros_env):
     env = dict(ros_env, PYTHONPATH=str(HERE / "scripts") + os.pathsep + ros_env["PYTHONPATH"])
     alive, lines, node_out, extra = _run_live(bag, env, rate=3.0, echo=True)
     assert alive, node_out[1][-2000:]
+    # the node received every input in time (none dropped as late)
+    assert " 0 late" in node_out[1], node_out[1][-2000:]
     # `hoist-estimator echo` received them too, printed as ros2 topic echo does
     import yaml
     docs = [d for d in yaml.safe_load_all(extra[-1][0]) if d]
