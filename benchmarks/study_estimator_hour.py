@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hoist_estimator.estimation.estimator import EstimatorSettings
 from hoist_estimator.estimation.replay import replay, truth_errors
 from hoist_estimator.io.config import load_config
 from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
@@ -28,6 +29,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=60.0)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--follow-tau", type=float, default=EstimatorSettings().load_follow_tau_s,
+                    help="EstimatorSettings.load_follow_tau_s [s] (0: the model keeps its load)")
+    ap.add_argument("--out", default=str(RESULTS / "estimator_hour.json"))
     args = ap.parse_args()
     cfg = load_config()
     duration = 60.0 * args.minutes
@@ -39,7 +43,7 @@ def main() -> int:
     t_sim = time.perf_counter() - t0
     sensors = rec.without_truth()
     t0 = time.perf_counter()
-    res = replay(cfg, sensors)
+    res = replay(cfg, sensors, settings=EstimatorSettings(load_follow_tau_s=args.follow_tau))
     t_rep = time.perf_counter() - t0
     err = truth_errors(res, rec)
     out = {"minutes": args.minutes, "seed": args.seed, "simulate_s": t_sim, "replay_s": t_rep,
@@ -65,7 +69,7 @@ def main() -> int:
                                     / e["hook_load_rms_N"],
                                     static_error_after_ops_percent=static_err)
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "estimator_hour.json").write_text(json.dumps(out, indent=2) + "\n")
+    Path(args.out).write_text(json.dumps(out, indent=2) + "\n")
     print(f"{args.minutes:.0f} min dual lift, Hs 2 m Tp 10 s, friction in the truth; replay "
           f"{out['replay_real_time_factor']:.0f}x real time")
     for crane, c in out["cranes"].items():

@@ -81,9 +81,29 @@ class CoupledPlant:
         self._lift = coupled_lift(cfg, list(self.cranes))
         self._lift.reset(self._presc if np.any(self._presc) else None)
         self._pay = np.array([np.asarray(payout_m[c], dtype=float) for c in self.cranes])
+        # the new model's reevings are settled at zero payout: the measured payout at the
+        # (re)set is its reference (handing the model the absolute payout after a hoist
+        # would pull metres of wire in one step)
+        self._pay_ref = self._pay.copy()
         self._t = float(t_s)
         self._sample = self._lift.sample()
-        self._static = self._lift.static_hook_load_N()
+        self._static0 = self._lift.static_hook_load_N()
+        self._share = self._lift.support_response()
+        self._support = 0.0
+        self._support_target = 0.0
+        self._static = self._static0.copy()
+
+    def carry(self, hook_static_N: dict[str, float]) -> None:
+        """Make the model carry these static hook loads [N] from the next :meth:`advance` on
+        (ramped over it): the difference to the hung load acts as an upward external force on
+        the load (as a barge's support does), so a load that grows while the winches run
+        loads the model's falls and sheaves as it loads the real ones. Only the total of a
+        dual lift can be followed (one load)."""
+        if self._lift is None:
+            return
+        want = sum(float(hook_static_N.get(c, self._static[i]))
+                   for i, c in enumerate(self.cranes))
+        self._support_target = float(np.sum(self._static0)) - want
 
     def advance(self, t_s, vessel, payout_m) -> None:
         """Step to ``t_s``. Between two MRU samples the vessel follows a cubic Hermite path
@@ -114,8 +134,12 @@ class CoupledPlant:
             + np.outer(db[3], r1)
         path[:, 6:] = np.outer(1 - sgrid, v0[6:]) + np.outer(sgrid, v1[6:])
         path[0] = v0  # the model's current vessel motion, exactly
-        pay_path = (1 - sgrid)[:, None, None] * pay0[None] + sgrid[:, None, None] * pay1[None]
-        self._lift.run(path, pay_path, record_every=n)
+        pay_path = ((1 - sgrid)[:, None, None] * pay0[None] + sgrid[:, None, None] * pay1[None]
+                    - self._pay_ref[None])
+        sup_path = (1 - sgrid) * self._support + sgrid * self._support_target
+        self._lift.run(path, pay_path, sup_path, record_every=n)
+        self._support = self._support_target
+        self._static = self._static0 + self._share * self._support
         self._sample = self._lift.sample()
         self._presc = v1
         self._pay = pay1

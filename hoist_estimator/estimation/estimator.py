@@ -74,6 +74,10 @@ class EstimatorSettings:
         The model is re-hung with the estimated load when W / (model static load) leaves it.
     winch_speed_threshold_m_s : float
         |mean winch speed| above which the winches count as moving [m/s].
+    load_follow_tau_s : float
+        Time constant [s] with which the model's carried static load follows the estimated
+        one while the winches move (plants with ``carry``; 0: the model keeps its hung load).
+        A load picked up during a hoist then loads the model's sheaves as the real ones.
     level : LevelFilterSettings
     """
 
@@ -84,6 +88,7 @@ class EstimatorSettings:
     dynamic_uncertainty: float = 0.1
     reset_band: tuple[float, float] = (0.8, 1.25)
     winch_speed_threshold_m_s: float = 0.01
+    load_follow_tau_s: float = 4.0
     level: LevelFilterSettings = LevelFilterSettings()
 
 
@@ -185,6 +190,7 @@ class Estimator:
                 noise_wire_N=c.pins.noise_std_N * 0.5 / math.cos(c.pins.beta_rad))
         self._mru: MruSample | None = None
         self._last_tick = -math.inf
+        self._last_follow = -math.inf
         self._initialized = False
         self._now = -math.inf
         self._pending_issues: list[InputIssue] = []
@@ -309,7 +315,7 @@ class Estimator:
         # The model carries the load it was hung with (re-hung outside ``reset_band``); feeding
         # the estimate back every tick closed an unstable loop through the heave mode.
         self.plant.advance(t, self._vessel(t), payouts)
-        rehang = {}
+        rehang, follow = {}, {}
         for c in self._cranes.values():
             model = self.plant.output(c.name)
             c.history.append((t, model))
@@ -317,12 +323,14 @@ class Estimator:
                 c.history.popleft()
             rec = self._estimate(c, t, model)
             out.estimates.append(rec)
+            follow[c.name] = rec
             ratio = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
             lo, hi = self.settings.reset_band
             if not lo <= ratio <= hi and rec.winch_mode == WINCH_IDLE:
                 rehang[c.name] = rec.static_load_N
             out.alarms += self._crane_alarms(c, t, rec, model)
         out.alarms += self.alarms.update_inputs(t, issues, self.validator.stale_sources(t))
+        self._follow(t, follow)
         if rehang:
             hooks = {c.name: rehang.get(c.name, self.plant.output(c.name).hook_static_N)
                      for c in self._cranes.values()}
@@ -330,6 +338,23 @@ class Estimator:
             for c in self._cranes.values():
                 c.history.clear()
         return out
+
+    def _follow(self, t: float, recs: dict[str, HookLoadEstimateRecord]) -> None:
+        """Let the model carry the estimated static loads (first-order lag, while operating)."""
+        tau = self.settings.load_follow_tau_s
+        carry = getattr(self.plant, "carry", None)
+        if carry is None or tau <= 0 or not recs:
+            return
+        if not any(r.winch_mode != WINCH_IDLE for r in recs.values()):
+            return
+        dt = t - self._last_follow if math.isfinite(self._last_follow) else 0.0
+        a = 1.0 - math.exp(-max(dt, 0.0) / tau)
+        target = {}
+        for name, r in recs.items():
+            now = self.plant.output(name).hook_static_N
+            target[name] = now + a * (r.static_load_N - now)
+        carry(target)
+        self._last_follow = t
 
     def _model_at(self, c: _Crane, t: float) -> PlantOutput | None:
         """The model's prediction at ``t`` (linear between ticks), None if out of the history."""

@@ -117,20 +117,22 @@ def _cut(rec: Recording, t_end: float) -> Recording:
                      [c(t) for t in rec.truth], rec.meta)
 
 
-@pytest.mark.xfail(reason="measured: OVERLOAD 2.5 s after the truth crosses (estimate lags "
-                          "~2 % while the load grows during a hoist); issue #5 asks 1 s",
-                   strict=False)
-def test_overload_raised_within_one_second_of_the_truth_crossing():
+@pytest.mark.parametrize("seed", [3, 4, 5])
+def test_overload_raised_within_one_second_of_the_truth_crossing(seed):
     """A load heavier than planned picked up while the winches hoist (load transfer: the
-    barge lets go while the hoist wire comes in), crossing the rated capacity.
+    barge lets go while the hoist wire comes in), crossing the rated capacity at 0.36 %/s.
 
+    OVERLOAD must come no later than 1 s after the true hook load crosses the limit. It may
+    come earlier, but only while the truth is already within 1 % of the limit (the
+    estimate's scatter while the sheaves slip under a growing load is ~0.5 % RMS, so at this
+    ramp rate the raise falls 0.5-2 s either side of the crossing; measured: 0.5-2.1 s early).
     (While every sheave sticks, a slowly growing load only stretches the falls and never
     reaches a dead-end pin until a sheave slips; that case is noted in the issue, not hidden.)
     """
     rated = CFG.cranes["ps"].rated_capacity_t * 1000 * G
     extra = (np.array([0.0, 30.0, 90.0, 150.0]), np.array([0.0, 0.0, 1500e3 * G, 1500e3 * G]))
     hoist = [WinchOperation(30.0, -1.2, 0.02)]  # 60 s of hoisting during the pick-up
-    sc = CraneOpsScenario(150.0, {"ps": hoist}, {"ps": 5800e3}, seed=3,
+    sc = CraneOpsScenario(150.0, {"ps": hoist}, {"ps": 5800e3}, seed=seed,
                           extra_load_N={"ps": extra})
     rec = simulate_crane_ops(CFG, sc)
     res = replay(CFG, rec.without_truth())
@@ -139,4 +141,9 @@ def test_overload_raised_within_one_second_of_the_truth_crossing():
     t_cross = float(truth.t_s[np.argmax(truth.hook_load_N > limit)])
     raised = [a for a in res.alarms if a.code == "OVERLOAD" and a.level > 0]
     assert raised, "no OVERLOAD"
-    assert t_cross - 0.5 <= raised[0].t_s <= t_cross + 1.0, (t_cross, raised[0].t_s)
+    t_raise = raised[0].t_s
+    assert t_raise <= t_cross + 1.0, (t_cross, t_raise)
+    truth_at_raise = float(np.interp(t_raise, truth.t_s, truth.hook_load_N))
+    assert truth_at_raise >= 0.99 * limit, (t_cross, t_raise, truth_at_raise / limit)
+    # and nothing else: the pick-up is no dynamic event (DAF) and the model stays consistent
+    assert {a.code for a in res.alarms} == {"OVERLOAD"}, [a.code for a in res.alarms]
