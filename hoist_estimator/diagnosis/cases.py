@@ -1,0 +1,104 @@
+"""Test cases of the diagnosis: bags with a hidden effect, drawn at random from documented ranges.
+
+A case is a simulated lift (:func:`~hoist_estimator.simulation.scenarios.simulate_lift`)
+whose truth runs the baseline's effects plus the hidden ones, and the baseline the
+diagnosis starts from (the config's effects less the hidden ones). Drawn per case:
+
+=====================  =====================================================================
+scenario               ``free_hanging`` (the waves fade in over 30 s from rest), dual lift
+duration               ``duration_s`` (default 360 s)
+sea state              Hs uniform 1.5-3.0 m, Tp uniform 8-12 s, gamma 3.3, heading uniform
+                       120-180 deg (bow-quartering to head seas)
+load                   the config's lift plan (``load.mass_t``); for a hidden
+                       ``nonlinear_wire_stiffness`` uniform 1500-2500 t (see below)
+hidden effect values   :func:`~hoist_estimator.diagnosis.catalogue.draw_hidden` (the
+                       catalogue's ranges)
+seeds                  the case seed sets the draw, the wave phases and the pin noise
+=====================  =====================================================================
+
+Why light loads for a hidden nonlinear stiffness: the config's EA(eps) reaches its plateau at
+0.5 % strain; the planned 5800 t dual lift strains the falls ~0.36 %, where EA is within 3-5 %
+of the plateau the linear rope uses, and the effect changes the pins by 2 % of their noise
+(measured): it is physically invisible. At 1500-2500 t (0.1-0.15 % strain) EA is 15-35 % lower.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hoist_estimator.diagnosis.catalogue import draw_hidden, with_effect
+from hoist_estimator.io.config import Config, replace_effects
+from hoist_estimator.simulation.recording import Recording
+from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
+
+__all__ = ["Case", "draw_case", "case_configs", "simulate_case"]
+
+
+@dataclass(frozen=True)
+class Case:
+    """One drawn case.
+
+    Attributes
+    ----------
+    hidden : tuple of str
+        Effects in the truth that the baseline lacks (empty: a control).
+    values : dict
+        Their drawn parameters, by effect.
+    baseline : tuple of str
+        The baseline's effects.
+    load_t : float
+        Load mass of truth and baseline [t].
+    scenario : LiftScenario
+    seed : int
+    """
+
+    hidden: tuple[str, ...]
+    values: dict
+    baseline: tuple[str, ...]
+    load_t: float
+    scenario: LiftScenario
+    seed: int
+
+    def describe(self) -> str:
+        sea = self.scenario.sea
+        eff = "; ".join(f"{n} " + ", ".join(f"{k} {v:.4g}" for k, v in self.values[n].items())
+                        for n in self.hidden) or "control"
+        return (f"seed {self.seed}: {eff}; Hs {sea.hs_m:.2f} m Tp {sea.tp_s:.1f} s, "
+                f"load {self.load_t:.0f} t")
+
+
+def draw_case(cfg: Config, hidden: tuple[str, ...] | list[str], seed: int, *,
+              duration_s: float = 360.0) -> Case:
+    """Draw a case with these hidden effects (``()``: a control) from the ranges above."""
+    rng = np.random.default_rng(int(seed))
+    hidden = tuple(hidden)
+    values = {name: draw_hidden(name, rng) for name in hidden}
+    load = float(cfg.load.mass_t)
+    if "nonlinear_wire_stiffness" in hidden:
+        load = float(rng.uniform(1500.0, 2500.0))
+    sea = SeaState(hs_m=float(rng.uniform(1.5, 3.0)), tp_s=float(rng.uniform(8.0, 12.0)),
+                   gamma=3.3, heading_rad=math.radians(float(rng.uniform(120.0, 180.0))))
+    sc = LiftScenario(name="free_hanging", duration_s=duration_s, sea=sea,
+                      seed=int(rng.integers(2 ** 31)))
+    baseline = tuple(e for e in cfg.effects.enabled if e not in hidden)
+    return Case(hidden, values, baseline, load, sc, int(seed))
+
+
+def case_configs(cfg: Config, case: Case) -> tuple[Config, Config]:
+    """(truth, baseline) configs of a case."""
+    base = replace_effects(cfg, case.baseline)
+    base = dataclasses.replace(base, load=dataclasses.replace(base.load, mass_t=case.load_t))
+    truth = base
+    for name in case.hidden:
+        truth = with_effect(truth, name, case.values[name])
+    return truth, base
+
+
+def simulate_case(cfg: Config, case: Case) -> tuple[Recording, Config]:
+    """The case's bag (in memory) and the baseline config to diagnose it with."""
+    truth, base = case_configs(cfg, case)
+    rec, _ = simulate_lift(truth, case.scenario)
+    return rec, base

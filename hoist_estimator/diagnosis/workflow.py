@@ -1,0 +1,564 @@
+"""The missing-effect workflow: compare, test each candidate's signature, fit, select, repeat.
+
+1. The baseline model (a config and its enabled effects) runs on the bag's measured inputs
+   (:func:`~hoist_estimator.diagnosis.prediction.predict_pins`). The bag is split in time: the
+   first ``1 - holdout_fraction`` is the fit part, the rest the held-out part. Nothing but the
+   sensor streams is used (no ``/truth``, no bag metadata).
+2. Signature of each candidate not yet in the model (:mod:`~hoist_estimator.diagnosis.
+   catalogue`): its footprint d = prediction with the effect at its probe values - baseline
+   prediction, on the fit part. It fires when the residual holds a significant multiple of
+   d (the score test, :func:`~hoist_estimator.diagnosis.gap.score_t`, ``|t| >
+   score_threshold``) that explains a real share of the residual power beyond the noise
+   (:func:`~hoist_estimator.diagnosis.gap.explained_fraction` ``> explained_threshold``):
+   a missing effect's footprint explains most of the residual (measured 73-97 %), the other
+   candidates' a few percent.
+   ``pin_calibration`` has four footprints (scale and offset of pin 1 or pin 2) and fires on
+   the largest.
+3. Every candidate that fired is fitted on the fit part (bounded scalar search, Nelder-Mead
+   for two parameters, linear least squares for a pin's scale and offset), then judged on
+   the held-out part: its held-out residual against the current model's, as a BIC change
+   ``n_eff ln(SSE_new / SSE_old) + k ln(n_eff)`` with ``n_eff`` the held-out residual's
+   effective sample count (:func:`~hoist_estimator.diagnosis.gap.effective_samples`; the
+   residual of a model that misses something is not white, and counting every sample would
+   make any extra parameter look significant).
+4. The candidate with the most negative BIC change is added if that change is below
+   ``-bic_threshold`` and it shrinks the held-out gap by at least ``min_gain``; its fitted
+   parameters stay in the model. Repeat from 2 until nothing fires, nothing helps enough,
+   ``max_effects`` were added, or the held-out residual is white and uncorrelated with the
+   inputs.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import minimize, minimize_scalar
+
+from hoist_estimator.diagnosis.catalogue import CATALOGUE, Candidate, Param
+from hoist_estimator.diagnosis.gap import (GapStats, effective_samples, explained_fraction, gap,
+                                           noise_variances, score_t)
+from hoist_estimator.diagnosis.prediction import PinPrediction, predict_pins
+from hoist_estimator.errors import InputError
+from hoist_estimator.io.config import Config, replace_effects
+from hoist_estimator.simulation.recording import Recording
+
+__all__ = ["DiagnoseSettings", "CandidateResult", "DiagnosisStep", "DiagnosisResult",
+           "diagnose", "starts_at_rest", "PROBES"]
+
+#: Parameter values at which a candidate's footprints are taken (module docstring, step 2);
+#: the signature is the strongest of them. Default: the catalogue's nominal. Several where
+#: the footprint's shape depends on the value (a latency shifts it in time; less and more
+#: damping than nominal; a softer and a stiffer rope or boom wire).
+PROBES: dict[str, list[dict[str, float]]] = {
+    "nonlinear_wire_stiffness": [{"ea0_N": 1.2e8}, {"ea0_N": 0.95e8}],
+    "sensor_dynamics": [{"time_constant_s": tau, "latency_s": lat}
+                        for tau in (0.15, 0.5) for lat in (0.05, 0.2, 0.4)],
+    "wire_damping": [{"log_decrement_factor": 0.4}, {"log_decrement_factor": 2.5}],
+    "boom_flexibility": [{"boom_wire_ea_N": 2.0e8}, {"boom_wire_ea_N": 1.2e8}],
+}
+
+
+@dataclass(frozen=True)
+class DiagnoseSettings:
+    """Tuning of :func:`diagnose`.
+
+    Attributes
+    ----------
+    holdout_fraction : float
+        Share of the bag (its end) held out for judging [-].
+    settle_s : float or None
+        Model settling time dropped at the start [s]. None: 0 when the bag starts with the
+        vessel at rest (:func:`starts_at_rest`: the model, which starts at rest, is then in
+        step from the first sample), else the prediction's default
+        (:data:`~hoist_estimator.diagnosis.prediction.DEFAULT_SETTLE_S`).
+    score_threshold : float
+        |t| of the score test a firing signature needs [-].
+    explained_threshold : float
+        Share of the residual power beyond the noise a firing signature must explain [-].
+    bic_threshold : float
+        BIC decrease an added effect must bring on the held-out part [-].
+    min_gain : float
+        Relative shrink of the held-out gap an added effect must bring [-].
+    max_effects : int
+        Most effects added.
+    fit_window_s : float
+        Length of the fit part used by the fits that re-run the model [s] (bounds the cost
+        of a long bag; the probes and the closed-form fits use the whole fit part).
+    max_evals : int
+        Model runs per parameter of a fit that re-runs the model.
+    """
+
+    holdout_fraction: float = 0.4
+    settle_s: float | None = None
+    score_threshold: float = 3.0
+    explained_threshold: float = 0.25
+    bic_threshold: float = 10.0
+    min_gain: float = 0.2
+    max_effects: int = 3
+    fit_window_s: float = 600.0
+    max_evals: int = 12
+
+    def __post_init__(self) -> None:
+        if not 0.1 <= self.holdout_fraction <= 0.7:
+            raise InputError(f"holdout fraction must be in [0.1, 0.7], got {self.holdout_fraction}")
+        if self.max_effects < 0:
+            raise InputError("max_effects must be >= 0")
+
+
+@dataclass
+class CandidateResult:
+    """One candidate in one round: its signature, and its fit if the signature fired."""
+
+    name: str
+    score_t: float
+    fired: bool
+    explained: float = 0.0
+    params: dict[str, float] = field(default_factory=dict)
+    fit_gap: float = float("nan")
+    heldout_gap: float = float("nan")
+    delta_bic: float = float("nan")
+    model_runs: int = 0
+    refits: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "score_t": _r(self.score_t), "fired": self.fired,
+                "explained": _r(self.explained),
+                "params": {k: _r(v) for k, v in self.params.items()},
+                "fit_gap": _r(self.fit_gap), "heldout_gap": _r(self.heldout_gap),
+                "delta_bic": _r(self.delta_bic), "model_runs": self.model_runs,
+                "refitted": {n: {k: _r(v) for k, v in p.items()} for n, p in self.refits.items()}}
+
+
+@dataclass
+class DiagnosisStep:
+    """An added effect: its fitted parameters, the held-out gap before and after, evidence."""
+
+    name: str
+    params: dict[str, float]
+    gap_before: float
+    gap_after: float
+    evidence: dict
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "params": {k: _r(v) for k, v in self.params.items()},
+                "gap_before": _r(self.gap_before), "gap_after": _r(self.gap_after),
+                "evidence": self.evidence}
+
+
+@dataclass
+class DiagnosisResult:
+    """What :func:`diagnose` found (``to_json`` gives the CLI's ``--json``)."""
+
+    identified: list[str]
+    gap_before: float
+    gap_after: float
+    steps: list[DiagnosisStep]
+    where: list[dict]
+    rounds: list[list[CandidateResult]]
+    baseline_effects: list[str]
+    split_s: float
+    span_s: tuple[float, float]
+    stop_reason: str
+    elapsed_s: float
+    model_runs: int
+    config: Config
+    before: PinPrediction
+    after: PinPrediction
+
+    def to_json(self) -> dict:
+        return {"identified": list(self.identified), "gap_before": _r(self.gap_before),
+                "gap_after": _r(self.gap_after), "steps": [s.to_json() for s in self.steps],
+                "where": self.where, "baseline_effects": list(self.baseline_effects),
+                "fit_part_s": [_r(self.span_s[0]), _r(self.split_s)],
+                "heldout_part_s": [_r(self.split_s), _r(self.span_s[1])],
+                "rounds": [[c.to_json() for c in r] for r in self.rounds],
+                "stop_reason": self.stop_reason, "elapsed_s": _r(self.elapsed_s),
+                "model_runs": self.model_runs}
+
+
+def _r(x: float) -> float | None:
+    x = float(x)
+    return round(x, 6) if math.isfinite(x) else None
+
+
+# ---------------------------------------------------------------------------------------------
+# helpers on predictions
+# ---------------------------------------------------------------------------------------------
+
+
+def _aligned(a: PinPrediction, b: PinPrediction, t0: float, t1: float):
+    """Per pin: residual of ``a`` and the footprint b - a on the samples both cover."""
+    res, foot = [], []
+    for tr in a.traces:
+        try:
+            tb = b.pin(tr.crane, tr.sensor_id)
+        except KeyError:
+            continue
+        lo = max(t0, tr.t_s[0] if tr.t_s.size else t0, tb.t_s[0] if tb.t_s.size else t0)
+        hi = min(t1, tr.t_s[-1] if tr.t_s.size else t1, tb.t_s[-1] if tb.t_s.size else t1)
+        ma = (tr.t_s >= lo) & (tr.t_s <= hi)
+        mb = (tb.t_s >= lo) & (tb.t_s <= hi)
+        if ma.sum() != mb.sum() or ma.sum() < 3:
+            continue
+        res.append(tr.residual_N[ma])
+        foot.append(tb.model_pin_force_N[mb] - tr.model_pin_force_N[ma])
+    return res, foot
+
+
+def _residuals(pred: PinPrediction) -> list[np.ndarray]:
+    return [tr.residual_N for tr in pred.traces]
+
+
+def _to_unit(p: Param, x: float) -> float:
+    if p.log:
+        return (math.log(x) - math.log(p.lo)) / (math.log(p.hi) - math.log(p.lo))
+    return (x - p.lo) / (p.hi - p.lo)
+
+
+def _from_unit(p: Param, u: float) -> float:
+    u = min(max(float(u), 0.0), 1.0)
+    if p.log:
+        return math.exp(math.log(p.lo) + u * (math.log(p.hi) - math.log(p.lo)))
+    return p.lo + u * (p.hi - p.lo)
+
+
+class _Runner:
+    """Model runs of one diagnosis (counts them; one place for the prediction's options)."""
+
+    def __init__(self, rec: Recording, settle_s: float | None,
+                 progress: Callable[[str], None] | None) -> None:
+        self.rec = rec
+        self.kw = {} if settle_s is None else {"settle_s": float(settle_s)}
+        self.runs = 0
+        self.progress = progress
+
+    def predict(self, cfg: Config, t_end_s: float | None = None) -> PinPrediction:
+        self.runs += 1
+        return predict_pins(cfg, self.rec, t_end_s=t_end_s, **self.kw)
+
+
+# ---------------------------------------------------------------------------------------------
+# fits
+# ---------------------------------------------------------------------------------------------
+
+
+def _sse(pred: PinPrediction) -> float:
+    s = 0.0
+    for tr in pred.traces:
+        r = tr.residual_N
+        r = r[np.isfinite(r)]
+        s += float(r @ r)
+    return s
+
+
+def _fit_rerun(cand: Candidate, cfg: Config, runner: _Runner, t_fit: tuple[float, float],
+               max_evals: int) -> tuple[dict[str, float], int]:
+    """Fit a candidate that re-runs the model: minimise the fit window's SSE."""
+    params = cand.params
+    runs0 = runner.runs
+    cache: dict[tuple, float] = {}
+
+    def sse_of(u: np.ndarray) -> float:
+        key = tuple(round(float(x), 4) for x in np.atleast_1d(u))
+        if key not in cache:
+            vals = {p.name: _from_unit(p, x) for p, x in zip(params, key)}
+            try:
+                pred = runner.predict(cand.apply(cfg, vals), t_end_s=t_fit[1])
+                cache[key] = _sse(pred.segment(t_fit[0], t_fit[1]))
+            except Exception:  # a parameter set the model cannot run is simply bad
+                cache[key] = math.inf
+        return cache[key]
+
+    if len(params) == 1:
+        res = minimize_scalar(lambda u: sse_of(np.array([u])), bounds=(0.0, 1.0),
+                              method="bounded", options={"xatol": 0.01, "maxiter": max_evals})
+        best = np.array([res.x])
+    else:
+        x0 = np.array([_to_unit(p, p.start) for p in params])
+        res = minimize(sse_of, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(params),
+                       options={"maxfev": max_evals * len(params), "xatol": 0.02,
+                                "fatol": 1e-4 * max(sse_of(x0), 1.0),
+                                "initial_simplex": np.vstack([x0] + [
+                                    np.clip(x0 + 0.3 * np.eye(len(params))[i], 0, 1)
+                                    if x0[i] < 0.7 else x0 - 0.3 * np.eye(len(params))[i]
+                                    for i in range(len(params))])})
+        best = np.atleast_1d(res.x)
+    # the best evaluated point (the optimiser's last x may not be one)
+    key = min(cache, key=cache.get) if cache else tuple(best)
+    return {p.name: _from_unit(p, x) for p, x in zip(params, key)}, runner.runs - runs0
+
+
+def _fit_sensor_dynamics(cand: Candidate, cfg: Config, base: PinPrediction,
+                         t_fit: tuple[float, float]) -> dict[str, float]:
+    params = cand.params
+    seg = base.segment(*t_fit)
+
+    def sse_of(u):
+        vals = {p.name: _from_unit(p, x) for p, x in zip(params, u)}
+        return _sse(seg.with_sensor_effects(cand.apply(cfg, vals)))
+
+    best, best_f = None, math.inf
+    for start in ((0.3, 0.2), (0.7, 0.6), (0.2, 0.7)):
+        res = minimize(sse_of, np.array(start), method="Nelder-Mead",
+                       bounds=[(0.0, 1.0)] * 2, options={"maxfev": 80, "xatol": 0.005})
+        if res.fun < best_f:
+            best, best_f = res.x, res.fun
+    return {p.name: _from_unit(p, x) for p, x in zip(params, best)}
+
+
+def _fit_pin_calibration(cand: Candidate, base: PinPrediction, t_fit: tuple[float, float]
+                         ) -> dict[str, float]:
+    """Least squares of measured = scale x predicted + offset on the pins of one sensor id,
+    for each id; the id whose fit removes the most squared residual."""
+    seg = base.segment(*t_fit)
+    (p_scale, p_off) = cand.params
+    best = None
+    for sid in cand.discrete["sensor_id"]:
+        xs, ys = [], []
+        for tr in seg.traces:
+            if tr.sensor_id == sid:
+                ok = np.isfinite(tr.pin_force_N) & np.isfinite(tr.model_pin_force_N)
+                xs.append(tr.model_pin_force_N[ok])
+                ys.append(tr.pin_force_N[ok])
+        if not xs:
+            continue
+        x, y = np.concatenate(xs), np.concatenate(ys)
+        a, b = np.linalg.lstsq(np.column_stack([x, np.ones_like(x)]), y, rcond=None)[0]
+        a = float(np.clip(a, p_scale.lo, p_scale.hi))
+        b = float(np.clip(np.mean(y - a * x), p_off.lo, p_off.hi))
+        gain = float(np.sum((y - x) ** 2) - np.sum((y - a * x - b) ** 2))
+        if best is None or gain > best[0]:
+            best = (gain, {"sensor_id": float(sid), p_scale.name: a, p_off.name: b})
+    return best[1] if best else cand.nominal()
+
+
+# ---------------------------------------------------------------------------------------------
+# the workflow
+# ---------------------------------------------------------------------------------------------
+
+
+def _fit_one(cand: Candidate, cfg: Config, pred: PinPrediction, runner: _Runner,
+             t_fit: tuple[float, float], t_fit_rerun: tuple[float, float],
+             settings: DiagnoseSettings) -> dict[str, float]:
+    """Fit one candidate onto ``cfg`` (whose prediction is ``pred``)."""
+    if cand.name == "pin_calibration":
+        return _fit_pin_calibration(cand, pred.with_sensor_effects(_without(cfg, cand.name)),
+                                    t_fit)
+    if not cand.rerun:
+        return _fit_sensor_dynamics(cand, cfg, pred, t_fit)
+    return _fit_rerun(cand, cfg, runner, t_fit_rerun, settings.max_evals)[0]
+
+
+def _without(cfg: Config, name: str) -> Config:
+    return replace_effects(cfg, [e for e in cfg.effects.enabled if e != name])
+
+
+def _predict_like(runner: _Runner, cfg: Config, pred: PinPrediction, cand: Candidate
+                  ) -> PinPrediction:
+    """The prediction of ``cfg``: a new run if ``cand`` changes the model, else ``pred``'s
+    model record with ``cfg``'s sensor effects."""
+    return runner.predict(cfg) if cand.rerun else pred.with_sensor_effects(cfg)
+
+
+def _refit_added(steps: list, cfg: Config, pred: PinPrediction, runner: _Runner,
+                 t_fit: tuple[float, float], t_fit_rerun: tuple[float, float],
+                 settings: DiagnoseSettings) -> tuple[Config, PinPrediction, dict]:
+    """One coordinate pass over the effects added in earlier rounds: each refitted with all
+    the others (and the new candidate) held. An effect fitted while another was missing
+    absorbs part of it (a low-pass the model lacks makes the friction fit high)."""
+    refits = {}
+    for step in steps:
+        cand = CATALOGUE[step.name]
+        params = _fit_one(cand, cfg, pred, runner, t_fit, t_fit_rerun, settings)
+        cfg = cand.apply(cfg, params)
+        pred = _predict_like(runner, cfg, pred, cand)
+        refits[step.name] = params
+    return cfg, pred, refits
+
+
+def _probe(cand: Candidate, cfg: Config, base: PinPrediction, runner: _Runner,
+           t_fit: tuple[float, float]) -> tuple[float, float]:
+    """The signature on the fit part (step 2): the score-test |t| and the explained share of
+    the residual power of the candidate's strongest footprint."""
+    t0, t1 = t_fit
+    seg = base.segment(t0, t1 - 1.0)
+    noise = noise_variances(cfg, seg)
+    best = (0.0, 0.0)
+    if cand.name == "pin_calibration":
+        for sid in cand.discrete["sensor_id"]:
+            for kind in ("scale", "offset"):
+                res, foot = [], []
+                for tr in seg.traces:
+                    res.append(tr.residual_N)
+                    if tr.sensor_id != sid:
+                        foot.append(np.zeros_like(tr.residual_N))
+                    elif kind == "scale":
+                        foot.append(tr.model_pin_force_N - np.mean(tr.model_pin_force_N))
+                    else:
+                        foot.append(np.ones_like(tr.residual_N))
+                t = abs(score_t(res, foot))
+                if t > best[0]:
+                    best = (t, explained_fraction(res, foot, noise))
+        return best
+    for probe_values in PROBES.get(cand.name, [{}]):
+        vals = {**cand.nominal(), **probe_values}
+        if cand.rerun:
+            probe = runner.predict(cand.apply(cfg, vals), t_end_s=t1)
+        else:
+            probe = base.with_sensor_effects(cand.apply(cfg, vals))
+        res, foot = _aligned(base, probe, t0, t1 - 1.0)
+        t = abs(score_t(res, foot))
+        if t > best[0]:
+            best = (t, explained_fraction(res, foot, noise[:len(res)]))
+    return best
+
+
+def starts_at_rest(rec: Recording, window_s: float = 5.0, fraction: float = 0.02) -> bool:
+    """Whether the MRU shows the vessel at rest in the bag's first ``window_s`` [s]: every
+    motion and rate below ``fraction`` of its standard deviation over the bag."""
+    m = rec.mru
+    if m is None or np.asarray(m.t_s).size < 10:
+        return False
+    t = np.asarray(m.t_s, dtype=float)
+    first = t <= t[0] + window_s
+    for name in ("heave_m", "roll_rad", "pitch_rad", "heave_rate", "roll_rate", "pitch_rate"):
+        x = np.asarray(getattr(m, name), dtype=float)
+        sd = float(np.nanstd(x))
+        if sd > 0 and float(np.nanmax(np.abs(x[first]))) > fraction * sd:
+            return False
+    return True
+
+
+def _delta_bic(sse_new: float, sse_old: float, n_eff: float, k: int) -> float:
+    if not (sse_new > 0 and sse_old > 0 and n_eff > 1):
+        return float("nan")
+    return n_eff * math.log(sse_new / sse_old) + k * math.log(n_eff)
+
+
+def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None = None,
+             settings: DiagnoseSettings = DiagnoseSettings(),
+             progress: Callable[[str], None] | None = None) -> DiagnosisResult:
+    """Find the effects the model misses in a recording (module docstring).
+
+    Parameters
+    ----------
+    cfg : Config
+        The model's config; its ``effects.enabled`` is the baseline unless
+        ``baseline_effects`` replaces it.
+    rec : Recording
+        The bag's sensor streams (truth and metadata are dropped before anything is used).
+    baseline_effects : list of str, optional
+        The baseline's effects (``[]``: none).
+    settings : DiagnoseSettings
+    progress : callable, optional
+        ``progress(message)`` at every stage (one line each).
+
+    Returns
+    -------
+    DiagnosisResult
+    """
+    t_start = time.perf_counter()
+    say = progress or (lambda msg: None)
+    rec = rec.without_truth()
+    rec.meta = {}
+    if baseline_effects is not None:
+        cfg = replace_effects(cfg, baseline_effects)
+    settle = settings.settle_s
+    if settle is None and starts_at_rest(rec):
+        settle = 0.0
+    runner = _Runner(rec, settle, progress)
+    say("baseline model on the measured inputs ...")
+    base_full = runner.predict(cfg)
+    span = (base_full.t_start_s, base_full.t_end_s)
+    split = span[0] + (1.0 - settings.holdout_fraction) * (span[1] - span[0])
+    t_fit = (span[0], split)
+    t_fit_rerun = (span[0], min(split, span[0] + settings.fit_window_s))
+    held = lambda p: p.segment(split, None)  # noqa: E731
+    g0 = gap(cfg, held(base_full))
+    say(f"baseline {list(cfg.effects.enabled) or 'none'}: held-out gap {g0.gap:.3f} "
+        f"(RMS residual {g0.rms_residual_N / 1e3:.1f} kN, pin noise {g0.noise_rms_N / 1e3:.1f} kN)")
+    current, cur_cfg, cur_gap = base_full, cfg, g0
+    steps: list[DiagnosisStep] = []
+    rounds: list[list[CandidateResult]] = []
+    stop = "max_effects reached"
+    for _round in range(settings.max_effects):
+        results = []
+        n_eff = effective_samples(_residuals(held(current)))
+        for cand in CATALOGUE.values():
+            if cand.name in cur_cfg.effects.enabled:
+                continue
+            t, share = _probe(cand, cur_cfg, current, runner, t_fit)
+            cr = CandidateResult(cand.name, t, t > settings.score_threshold
+                                 and share > settings.explained_threshold, explained=share)
+            results.append(cr)
+            say(f"  signature {cand.name}: |t| = {t:.1f}, explains {100 * share:.0f} %"
+                + (" fired" if cr.fired else ""))
+        for cr in results:
+            if not cr.fired:
+                continue
+            cand = CATALOGUE[cr.name]
+            runs0 = runner.runs
+            cr.params = _fit_one(cand, cur_cfg, current, runner, t_fit, t_fit_rerun, settings)
+            new_cfg = cand.apply(cur_cfg, cr.params)
+            pred = _predict_like(runner, new_cfg, current, cand)
+            if steps:  # the earlier effects were fitted without this one: refit them once
+                new_cfg, pred, refits = _refit_added(steps, new_cfg, pred, runner, t_fit,
+                                                     t_fit_rerun, settings)
+                if not cand.rerun and refits:
+                    cr.params = _fit_one(cand, new_cfg, pred, runner, t_fit, t_fit_rerun,
+                                         settings)
+                    new_cfg = cand.apply(new_cfg, cr.params)
+                    pred = pred.with_sensor_effects(new_cfg)
+                cr.refits = refits
+            cr.model_runs = runner.runs - runs0
+            cr.fit_gap = gap(new_cfg, pred.segment(*t_fit)).gap
+            gh = gap(new_cfg, held(pred))
+            cr.heldout_gap = gh.gap
+            k = len(cand.params) + len(cand.discrete)
+            cr.delta_bic = _delta_bic(gh.sse_N2, cur_gap.sse_N2, n_eff, k)
+            cr._pred, cr._cfg, cr._gap = pred, new_cfg, gh  # type: ignore[attr-defined]
+            say(f"  fit {cand.name}: {_fmt(cr.params)}; held-out gap {cur_gap.gap:.3f} -> "
+                f"{gh.gap:.3f}, dBIC {cr.delta_bic:.0f}")
+        rounds.append(results)
+        fitted = [c for c in results if c.fired and math.isfinite(c.delta_bic)]
+        if not fitted:
+            stop = "no candidate's signature fired"
+            break
+        best = min(fitted, key=lambda c: c.delta_bic)
+        enough = (best.delta_bic < -settings.bic_threshold
+                  and best.heldout_gap <= (1.0 - settings.min_gain) * cur_gap.gap)
+        if not enough:
+            stop = (f"no candidate helps enough (best {best.name}: held-out gap "
+                    f"{cur_gap.gap:.3f} -> {best.heldout_gap:.3f}, dBIC {best.delta_bic:.0f})")
+            break
+        for earlier in steps:
+            if earlier.name in best.refits:
+                earlier.params = dict(best.refits[earlier.name])
+        steps.append(DiagnosisStep(best.name, dict(best.params), cur_gap.gap, best.heldout_gap,
+                                   {"score_t": _r(best.score_t), "delta_bic": _r(best.delta_bic),
+                                    "fit_gap": _r(best.fit_gap),
+                                    "n_eff_heldout": _r(n_eff),
+                                    "others": {c.name: {"score_t": _r(c.score_t),
+                                                        "heldout_gap": _r(c.heldout_gap),
+                                                        "delta_bic": _r(c.delta_bic)}
+                                               for c in results if c is not best}}))
+        say(f"added {best.name}: held-out gap {cur_gap.gap:.3f} -> {best.heldout_gap:.3f}")
+        current, cur_cfg, cur_gap = best._pred, best._cfg, best._gap  # type: ignore[attr-defined]
+    else:
+        stop = "max_effects reached"
+    from hoist_estimator.diagnosis.localise import localise
+    where = localise(cfg, base_full, split)
+    return DiagnosisResult(
+        identified=[s.name for s in steps], gap_before=g0.gap, gap_after=cur_gap.gap,
+        steps=steps, where=where, rounds=rounds,
+        baseline_effects=list(cfg.effects.enabled), split_s=split, span_s=span,
+        stop_reason=stop, elapsed_s=time.perf_counter() - t_start, model_runs=runner.runs,
+        config=cur_cfg, before=base_full, after=current)
+
+
+def _fmt(params: dict[str, float]) -> str:
+    return ", ".join(f"{k} {v:.4g}" for k, v in params.items())
