@@ -396,10 +396,10 @@ def _probe(cand: Candidate, cfg: Config, base: PinPrediction, runner: _Runner,
                     res.append(tr.residual_N)
                     if tr.sensor_id != sid:
                         foot.append(np.zeros_like(tr.residual_N))
-                    elif kind == "scale":
-                        foot.append(tr.model_pin_force_N - np.mean(tr.model_pin_force_N))
-                    else:
-                        foot.append(np.ones_like(tr.residual_N))
+                    elif kind == "scale":  # a 1 % scale error of this pin
+                        foot.append(0.01 * tr.model_pin_force_N)
+                    else:  # a 7 kN offset (a third of the range, see the catalogue)
+                        foot.append(np.full_like(tr.residual_N, 7e3))
                 t = abs(score_t(res, foot))
                 if t > best[0]:
                     best = (t, explained_fraction(res, foot, noise))
