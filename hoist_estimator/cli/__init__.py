@@ -30,6 +30,7 @@ SUBCOMMANDS = (
     "play",
     "simulate",
     "modes",
+    "diagnose",
 )
 
 PROG = "hoist-estimator"

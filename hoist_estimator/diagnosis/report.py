@@ -102,15 +102,15 @@ def _num(x: Any, digits: int = 4) -> str:
 
 
 def format_params(params: dict[str, float]) -> str:
-    """``"sensor_id 2, scale 1.027 -, offset_N -1.423e+04 N"``: fitted parameters with the
-    units of their names (ids as integers)."""
+    """``"sensor_id 2, scale 1.027, offset_N -1.423e+04 N"``: fitted parameters with the
+    units of their names (ids as integers, dimensionless factors bare)."""
     parts = []
     for name, value in params.items():
         unit = param_unit(name)
         if unit == "" and value is not None and math.isfinite(float(value)):
             parts.append(f"{name} {int(round(float(value)))}")
         else:
-            parts.append(f"{name} {_num(value)}" + (f" {unit}" if unit else ""))
+            parts.append(f"{name} {_num(value)}" + (f" {unit}" if unit not in ("", "-") else ""))
     return ", ".join(parts) if parts else "-"
 
 
@@ -218,23 +218,31 @@ def _rounds(result: DiagnosisResult) -> list[str]:
     out = ["## Candidates, round by round", ""]
     if not result.rounds:
         return out + ["No round was run (max effects 0).", ""]
-    header = ["candidate", "score \\|t\\|", "explained", "fired", "fitted parameters",
+    header = ["candidate", "score |t|", "explained", "fired", "fitted parameters",
               "fit gap", "held-out gap", "dBIC", "model runs", ""]
+    refits = any(c.refits for rnd in result.rounds for c in rnd)
+    if refits:
+        header.insert(5, "earlier effects refitted with it")
     for i, rnd in enumerate(result.rounds):
         added = result.steps[i].name if i < len(result.steps) else None
         gap_in = result.steps[i].gap_before if i < len(result.steps) else result.gap_after
         out += [f"### Round {i + 1} (held-out gap of the model so far {_num(gap_in, 3)})", ""]
         rows = []
         for c in sorted(rnd, key=lambda c: (not c.fired, -c.score_t)):
-            rows.append([f"`{c.name}`", _num(c.score_t, 3), f"{100.0 * c.explained:.0f} %",
-                         "yes" if c.fired else "no",
-                         format_params(c.params) if c.fired else "-",
-                         _num(c.fit_gap, 3), _num(c.heldout_gap, 3), _num(c.delta_bic, 3),
-                         str(c.model_runs), "**added**" if c.name == added else ""])
+            row = [f"`{c.name}`", _num(c.score_t, 3), f"{100.0 * c.explained:.0f} %",
+                   "yes" if c.fired else "no", format_params(c.params) if c.fired else "-",
+                   _num(c.fit_gap, 3), _num(c.heldout_gap, 3), _num(c.delta_bic, 3),
+                   str(c.model_runs), "**added**" if c.name == added else ""]
+            if refits:
+                row.insert(5, "; ".join(f"`{n}` {format_params(p)}" for n, p in c.refits.items())
+                           or "-")
+            rows.append(row)
         out += _table(header, rows) + [""]
     out += ["A candidate fires when its score |t| and the share of the residual power beyond "
             "the noise it explains both pass their thresholds; only fired candidates are "
-            "fitted (on the fit part) and judged (held-out gap, dBIC).", ""]
+            "fitted (on the fit part) and judged (held-out gap, dBIC). The parameters are "
+            "those of that round; an effect added earlier is refitted once with each new "
+            "candidate, so the final values are the ones under *Added effects*.", ""]
     return out
 
 
@@ -271,7 +279,7 @@ def _page(result: DiagnosisResult, cfg: Config, figures: dict[str, str],
     lines += ["## Figures", ""]
     for name in FIGURES:
         if name in figures:
-            lines += [f"![{figures[name]}]({name})", "", f"*{figures[name]}*", ""]
+            lines += [f"![{name[:-4].replace('_', ' ')}]({name})", "", f"*{figures[name]}*", ""]
     lines += ["The numbers of this page are in [diagnosis.json](diagnosis.json).", ""]
     return "\n".join(lines)
 
@@ -442,8 +450,9 @@ def _fig_psd(result: DiagnosisResult, cfg: Config, path: Path) -> str | None:
     finally:
         plt.close(fig)
     return ("Power spectral densities of the held-out part per crane and pin: measured, "
-            "predicted before and after, and the residual before and after; the dotted line "
-            "is the pins' white noise (2 sigma^2 / fs).")
+            "predicted before and after, and the residual before and after (means removed: a "
+            "constant offset shows in the traces and the gap, not here); the dotted line is "
+            "the pins' white noise (2 sigma^2 / fs).")
 
 
 def _residual_tests(tr: PinTrace) -> tuple[rt.Whiteness, rt.CrossCorrelation] | None:
@@ -528,8 +537,8 @@ def _fig_residual_tests(result: DiagnosisResult, path: Path) -> str | None:
         axes[0, 0].set_title("whiteness of the held-out residual", fontsize=10)
         axes[0, 1].set_title("cross-correlation with the inputs (largest over lags)",
                              fontsize=10)
-        axes[0, 2].set_title("cross-correlation with the strongest input "
-                             "(lag > 0: input leads)", fontsize=10)
+        axes[0, 2].set_title("strongest input over lags (lag > 0: input leads)",
+                             fontsize=10)
         axes[-1, 0].set_xlabel("lag [s]")
         axes[-1, 2].set_xlabel("lag [s]")
         fig.tight_layout()
