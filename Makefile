@@ -67,6 +67,9 @@ bench: setup
 	$(PY) benchmarks/bench_coupled.py
 	$(PY) benchmarks/bench_estimator.py --plant coupled
 	$(PY) benchmarks/study_friction_raos.py
+	$(PY) benchmarks/study_estimator_hour.py
+	$(PY) benchmarks/bench_diagnose.py
+	$(PY) benchmarks/study_diagnosis.py
 
 clean:
 	rm -rf build .pytest_cache

@@ -10,13 +10,17 @@ baseline's prediction, per pin:
 * frequency: the bands where measured and predicted power, or the coherent gain and phase,
   differ significantly (:func:`~hoist_estimator.diagnosis.residual_tests.psd_bands`), with
   "model has energy the data lacks" (ratio < 1) or the reverse;
+* amplitude: the measured / predicted fluctuation gain binned by the fluctuation size
+  (10 s running RMS) and its log-log slope: a gain that grows with the size (small
+  fluctuations held back by sticking sheaves) is the friction's signature;
+* load level: the residual against the model's hook load (a scale error shows as a slope);
 * between sensors: pin 1 vs pin 2 of each crane (coherence, phase, gain) against the model's
   (:func:`~hoist_estimator.diagnosis.residual_tests.pin_pair`), in the wave band;
 * the residual tests of the system-identification tradition: whiteness and the
   cross-correlation with the inputs (winch speed, heave, roll, pitch and their rates).
 
-Every region is a JSON-ready dict with ``kind`` ("time", "frequency", "sensors",
-"residual"), the pin, and the numbers.
+Every region is a JSON-ready dict with ``kind`` ("time", "frequency", "amplitude",
+"load level", "sensors", "residual"), the pin, and the numbers.
 """
 from __future__ import annotations
 
@@ -104,6 +108,32 @@ def localise(cfg: Config, pred: PinPrediction, split_s: float | None = None) -> 
                             "reading": ("model has energy the data lacks" if ratio < 1.0
                                         else "data has energy the model lacks"),
                             "p_value": float(f"{bands.p_value[k]:.3g}")})
+        # -- amplitude: measured / predicted fluctuation gain against the fluctuation size
+        try:
+            amp = rt.amplitude_dependence(tr.pin_force_N - np.mean(tr.pin_force_N),
+                                          tr.model_pin_force_N - np.mean(tr.model_pin_force_N),
+                                          n_bins=6, window=int(round(10 * fs)))
+            if amp.significant:
+                out.append({"kind": "amplitude", "pin": pin,
+                            "gain_by_size": [_r(g, 3) for g in amp.gain],
+                            "size_N": [_r(x, 0) for x in amp.size],
+                            "log_log_slope": _r(amp.slope, 3),
+                            "slope_se": _r(amp.slope_se, 3),
+                            "reading": ("large fluctuations reach the pins less than the "
+                                        "model says (saturation)" if amp.slope < 0 else
+                                        "small fluctuations reach the pins less than the model "
+                                        "says (sheaves that stick hold them back)")})
+        except Exception:  # too few samples for the bins: no amplitude region
+            pass
+        # -- load level: residual against the model's hook load
+        try:
+            lev = rt.load_level_dependence(r, tr.model_hook_load_N, n_bins=6)
+            if lev.significant:
+                out.append({"kind": "load level", "pin": pin, "slope_N_per_N": _r(lev.slope, 6),
+                            "slope_se": _r(lev.slope_se, 6),
+                            "mean_residual_by_level_N": [_r(m, 0) for m in lev.mean]})
+        except Exception:
+            pass
         # -- residual tests
         try:
             w = rt.whiteness(r, max_lag=min(100, r.size // 5))

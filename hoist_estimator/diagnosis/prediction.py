@@ -6,11 +6,12 @@ else (never ``/truth`` topics, never the bag's metadata):
 
 * the vessel motion of the MRU (heave, roll, pitch and their rates; accelerations where the
   MRU gives them, else the central differences of the measured rates), between samples along
-  a cubic Hermite path through the measured displacements and rates (:func:`vessel_path`;
-  the live plant, :meth:`~hoist_estimator.estimation.coupled_plant.CoupledPlant.advance`,
-  builds the same path tick by tick; a linear ramp kinks the forcing at every sample and the
-  stiff hoist system answers the kinks). The coupled model takes the vessel through stiffness
-  and damping only (its M_fp is 0), so the accelerations do not change the prediction;
+  a quintic Hermite path through the measured displacements, rates and accelerations (cubic
+  through displacements and rates where the MRU gives no accelerations; :func:`vessel_path`).
+  A linear ramp kinks the forcing at every sample and the stiff hoist system answers the
+  kinks; the quintic path keeps the sheaves' stick-slip in step with the real one. The coupled
+  model takes the vessel through stiffness and damping only (its M_fp is 0): the measured
+  accelerations shape the path between samples, not the forcing at them;
 * the winch payouts of the crane-state stream, along a cubic Hermite path through the
   measured payouts and winch speeds (:func:`winch_payout_path`), relative to their value at
   the model's start (the model's reference geometry is the config's hoist length);
@@ -65,7 +66,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+from scipy.interpolate import BPoly, CubicHermiteSpline, PchipInterpolator
 from scipy.signal import lfilter
 
 from hoist_estimator.errors import InputError
@@ -198,8 +199,9 @@ def _usable_mru(mru: MruStream, t_start_s: float, t_end_s: float) -> np.ndarray:
 
 
 class _VesselPath:
-    """Cubic Hermite splines of heave/roll/pitch through the MRU samples (see
-    :func:`vessel_path`)."""
+    """Hermite splines of heave/roll/pitch through the MRU samples (see :func:`vessel_path`):
+    quintic through displacement, rate and acceleration where the MRU measures all three,
+    cubic through displacement and rate otherwise."""
 
     def __init__(self, mru: MruStream, idx: np.ndarray) -> None:
         t = np.asarray(mru.t_s, dtype=float)[idx]
@@ -210,20 +212,33 @@ class _VesselPath:
                              for f in ("heave_rate", "roll_rate", "pitch_rate")])
         a = np.column_stack([np.asarray(getattr(mru, f), float)[idx]
                              for f in ("heave_accel", "roll_accel", "pitch_accel")])
-        if np.any(~np.isfinite(a)):
+        self.quintic = bool(t.size > 1 and np.all(np.isfinite(a)))
+        if not self.quintic:
             # not measured: central differences of the measured rates (second order)
             dv = np.gradient(v, t, axis=0) if t.size > 1 else np.zeros_like(v)
             a = np.where(np.isfinite(a), a, dv)
         self._t = t
         self._a = a
-        self._spline = CubicHermiteSpline(t, x, v, axis=0, extrapolate=False)
-        self._rate = self._spline.derivative()
+        if self.quintic:
+            self._poly = [BPoly.from_derivatives(t, np.column_stack([x[:, j], v[:, j], a[:, j]]),
+                                                 extrapolate=False) for j in range(3)]
+            self._rate = [p.derivative() for p in self._poly]
+            self._accel = [p.derivative(2) for p in self._poly]
+        else:
+            self._spline = CubicHermiteSpline(t, x, v, axis=0, extrapolate=False)
+            self._dspline = self._spline.derivative()
 
     def __call__(self, t_s: np.ndarray) -> np.ndarray:
         tq = np.clip(np.asarray(t_s, dtype=float), self.t_first_s, self.t_last_s)
         out = np.empty((tq.size, 9))
+        if self.quintic:
+            for j in range(3):
+                out[:, j] = self._poly[j](tq)
+                out[:, 3 + j] = self._rate[j](tq)
+                out[:, 6 + j] = self._accel[j](tq)
+            return out
         out[:, 0:3] = self._spline(tq)
-        out[:, 3:6] = self._rate(tq)
+        out[:, 3:6] = self._dspline(tq)
         for j in range(3):
             out[:, 6 + j] = np.interp(tq, self._t, self._a[:, j])
         return out
@@ -232,10 +247,15 @@ class _VesselPath:
 def vessel_path(mru: MruStream, t_s: np.ndarray) -> np.ndarray:
     """The vessel motion at times ``t_s`` from the MRU samples, as the model's prescribed input.
 
-    Displacements: the cubic Hermite spline through the measured displacements with the
-    measured rates as its slopes (C1; at the samples both are reproduced exactly); rates: its
-    derivative; accelerations: linear between the samples, measured ones where the MRU gives
-    them, else the central differences of the measured rates (:func:`numpy.gradient`).
+    Where the MRU measures the accelerations: the quintic Hermite polynomials through the
+    measured displacements, rates and accelerations (C2; scipy's ``BPoly.from_derivatives``),
+    rates and accelerations their derivatives. Otherwise the cubic Hermite spline through the
+    displacements with the rates as its slopes (C1), rates its derivative, accelerations the
+    central differences of the measured rates (:func:`numpy.gradient`), linear between samples.
+    Why quintic: the sheaves' stick-slip is sensitive to micrometres (a 30 um payout change
+    moves a pin by ~1 kN), and the cubic path's error of tens of micrometres in a Hs 2.5 m sea
+    left a same-effects residual of up to 1.045 x the pin noise; the quintic path brings it to
+    0.99-1.005 (measured over six seeds, friction on).
     Samples with a non-finite displacement or rate are skipped; outside the samples' span the
     first/last values are held.
 

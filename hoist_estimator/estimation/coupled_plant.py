@@ -37,7 +37,8 @@ class CoupledPlant:
         self._lift = None
         self._t = 0.0
         self._presc = np.zeros(9)
-        self._hermite: dict[int, tuple] = {}
+        self._hermite: dict[tuple, tuple] = {}
+        self._accel_measured = False
         self._falls = {c: crane_config(cfg, c)[1].reeving.falls for c in self.cranes}
 
     def falls(self, crane: str) -> int:
@@ -106,34 +107,44 @@ class CoupledPlant:
         self._support_target = float(np.sum(self._static0)) - want
 
     def advance(self, t_s, vessel, payout_m) -> None:
-        """Step to ``t_s``. Between two MRU samples the vessel follows a cubic Hermite path
-        through both samples' displacements and rates (accelerations linear): a linear ramp
-        of the displacements kinks the forcing at every sample, and the stiff hoist system
-        answers those kinks (measured: +10-15 % hook-load std at 10 Hz MRU)."""
+        """Step to ``t_s``. Between two MRU samples the vessel follows a Hermite path through
+        both samples: quintic through displacements, rates and accelerations when the MRU
+        measures the accelerations (at both samples), else cubic through displacements and
+        rates with the accelerations linear. A linear ramp of the displacements kinks the
+        forcing at every sample and the stiff hoist system answers those kinks (measured:
+        +10-15 % hook-load std at 10 Hz MRU); the quintic path also keeps the sheaves'
+        stick-slip in step with the real one, which reacts to micrometres (see
+        :func:`hoist_estimator.diagnosis.prediction.vessel_path`)."""
         dt = float(t_s) - self._t
         if dt <= 0.0 or self._lift is None:
             return
+        measured = (vessel is not None
+                    and bool(np.all(np.isfinite(np.asarray(vessel, dtype=float).reshape(9)[6:]))))
         v1 = self._vector(vessel, dt)
         v0 = self._presc
         pay1 = np.array([np.asarray(payout_m.get(c, self._pay[i]), dtype=float)
                          for i, c in enumerate(self.cranes)])
         pay0 = self._pay
         n = max(1, int(round(dt / self._lift.dt_s)))
-        if n not in self._hermite:
-            sg = np.arange(n + 1) / n
-            self._hermite[n] = (sg, np.stack([2 * sg ** 3 - 3 * sg ** 2 + 1, sg ** 3 - 2 * sg ** 2 + sg,
-                                              -2 * sg ** 3 + 3 * sg ** 2, sg ** 3 - sg ** 2]),
-                                np.stack([6 * sg ** 2 - 6 * sg, 3 * sg ** 2 - 4 * sg + 1,
-                                          -6 * sg ** 2 + 6 * sg, 3 * sg ** 2 - 2 * sg]))
-        sgrid, hb, db = self._hermite[n]
-        x0, r0, x1, r1 = v0[:3], v0[3:6], v1[:3], v1[3:6]
+        quintic = measured and self._accel_measured
+        sgrid, basis = self._basis(n, quintic)
+        x0, r0, a0, x1, r1, a1 = v0[:3], v0[3:6], v0[6:], v1[:3], v1[3:6], v1[6:]
         path = np.empty((n + 1, 9))
-        path[:, :3] = np.outer(hb[0], x0) + np.outer(hb[1], dt * r0) + np.outer(hb[2], x1) \
-            + np.outer(hb[3], dt * r1)
-        path[:, 3:6] = (np.outer(db[0], x0) + np.outer(db[2], x1)) / dt + np.outer(db[1], r0) \
-            + np.outer(db[3], r1)
-        path[:, 6:] = np.outer(1 - sgrid, v0[6:]) + np.outer(sgrid, v1[6:])
+        if quintic:
+            h, dh, ddh = basis
+            coef = (x0, dt * r0, dt * dt * a0, dt * dt * a1, dt * r1, x1)
+            path[:, :3] = sum(np.outer(h[k], coef[k]) for k in range(6))
+            path[:, 3:6] = sum(np.outer(dh[k], coef[k]) for k in range(6)) / dt
+            path[:, 6:] = sum(np.outer(ddh[k], coef[k]) for k in range(6)) / (dt * dt)
+        else:
+            hb, db = basis
+            path[:, :3] = np.outer(hb[0], x0) + np.outer(hb[1], dt * r0) + np.outer(hb[2], x1) \
+                + np.outer(hb[3], dt * r1)
+            path[:, 3:6] = (np.outer(db[0], x0) + np.outer(db[2], x1)) / dt \
+                + np.outer(db[1], r0) + np.outer(db[3], r1)
+            path[:, 6:] = np.outer(1 - sgrid, a0) + np.outer(sgrid, a1)
         path[0] = v0  # the model's current vessel motion, exactly
+        self._accel_measured = measured
         pay_path = ((1 - sgrid)[:, None, None] * pay0[None] + sgrid[:, None, None] * pay1[None]
                     - self._pay_ref[None])
         sup_path = (1 - sgrid) * self._support + sgrid * self._support_target
@@ -144,6 +155,40 @@ class CoupledPlant:
         self._presc = v1
         self._pay = pay1
         self._t = float(t_s)
+
+    def _basis(self, n: int, quintic: bool):
+        """Hermite basis on n + 1 points of [0, 1] (cached): cubic (values, d/ds) or quintic
+        (values, d/ds, d2/ds2) for the coefficients (x0, h v0, h^2 a0, h^2 a1, h v1, x1)."""
+        key = (n, quintic)
+        if key not in self._hermite:
+            s = np.arange(n + 1) / n
+            if quintic:
+                h = np.stack([1 - 10 * s**3 + 15 * s**4 - 6 * s**5,
+                              s - 6 * s**3 + 8 * s**4 - 3 * s**5,
+                              0.5 * (s**2 - 3 * s**3 + 3 * s**4 - s**5),
+                              0.5 * (s**3 - 2 * s**4 + s**5),
+                              -4 * s**3 + 7 * s**4 - 3 * s**5,
+                              10 * s**3 - 15 * s**4 + 6 * s**5])
+                dh = np.stack([-30 * s**2 + 60 * s**3 - 30 * s**4,
+                               1 - 18 * s**2 + 32 * s**3 - 15 * s**4,
+                               0.5 * (2 * s - 9 * s**2 + 12 * s**3 - 5 * s**4),
+                               0.5 * (3 * s**2 - 8 * s**3 + 5 * s**4),
+                               -12 * s**2 + 28 * s**3 - 15 * s**4,
+                               30 * s**2 - 60 * s**3 + 30 * s**4])
+                ddh = np.stack([-60 * s + 180 * s**2 - 120 * s**3,
+                                -36 * s + 96 * s**2 - 60 * s**3,
+                                0.5 * (2 - 18 * s + 36 * s**2 - 20 * s**3),
+                                0.5 * (6 * s - 24 * s**2 + 20 * s**3),
+                                -24 * s + 84 * s**2 - 60 * s**3,
+                                60 * s - 180 * s**2 + 120 * s**3])
+                self._hermite[key] = (s, (h, dh, ddh))
+            else:
+                self._hermite[key] = (s, (
+                    np.stack([2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s,
+                              -2 * s**3 + 3 * s**2, s**3 - s**2]),
+                    np.stack([6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1,
+                              -6 * s**2 + 6 * s, 3 * s**2 - 2 * s])))
+        return self._hermite[key]
 
     def output(self, crane: str) -> PlantOutput:
         i = self.cranes.index(crane)

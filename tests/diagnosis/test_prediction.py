@@ -257,15 +257,31 @@ def test_winch_payout_path_reproduces_a_cosine_ramp():
 
 
 def test_mru_without_accelerations(frictionless):
-    """NaN accelerations (an MRU that does not give them) are differenced from the rates.
-    The coupled model's vessel coupling is through stiffness and damping only (M_fp = 0),
-    so the prediction is unchanged."""
+    """NaN accelerations (an MRU that does not give them): the path falls back to the cubic
+    Hermite through displacements and rates, and the frictionless prediction moves by less than
+    5 % of the pin noise (the coupled model takes the vessel through stiffness and damping
+    only, M_fp = 0; only the path between samples changes)."""
     cfg, rec, pred = frictionless
     nan = np.full_like(rec.mru.t_s, np.nan)
     mru = dataclasses.replace(rec.mru, heave_accel=nan, roll_accel=nan, pitch_accel=nan)
     p2 = predict_pins(cfg, Recording(rec.t0_ns, mru, rec.pins, rec.states), settle_s=0.0)
     for a, b in zip(pred.traces, p2.traces):
-        np.testing.assert_allclose(b.model_pin_force_N, a.model_pin_force_N, rtol=1e-12)
+        assert np.max(np.abs(b.model_pin_force_N - a.model_pin_force_N)) < 0.05 * NOISE_N
+
+
+def test_quintic_path_keeps_the_stick_slip_in_step(base):
+    """With friction, free hanging in Hs 2.5 m: the quintic path through the measured
+    accelerations predicts the pins to the noise level (same effects in truth and model);
+    the cubic path (accelerations not given) leaves more (measured, seed 4: 1.045 vs 1.005)."""
+    rec, _ = simulate_lift(base, LiftScenario("free_hanging", 240.0, SeaState(2.5, 10.0), seed=4))
+    quintic = predict_pins(base, rec, settle_s=0.0)
+    nan = np.full_like(rec.mru.t_s, np.nan)
+    mru = dataclasses.replace(rec.mru, heave_accel=nan, roll_accel=nan, pitch_accel=nan)
+    cubic = predict_pins(base, Recording(rec.t0_ns, mru, rec.pins, rec.states), settle_s=0.0)
+    q = _rms(np.concatenate([tr.residual_N for tr in quintic.traces])) / NOISE_N
+    c = _rms(np.concatenate([tr.residual_N for tr in cubic.traces])) / NOISE_N
+    assert q < 1.02, q
+    assert q < c, (q, c)
 
 
 # --- the start of the model -------------------------------------------------------------------

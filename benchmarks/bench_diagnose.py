@@ -1,0 +1,73 @@
+"""Benchmark (issue #6, point 5): diagnose a 30 min bag, two hidden effects, with progress.
+
+Simulates a 30 min free-hanging dual lift (case seed 13 of
+:func:`~hoist_estimator.diagnosis.cases.draw_case`, ``sheave_friction`` + ``sensor_dynamics``
+hidden), writes it as an mcap bag, and runs ``hoist-estimator diagnose`` on it as a user would
+(a subprocess, progress on stderr passed through). Baseline measured in the same run: one model
+run over the whole bag (``predict_pins``), so the total reads as "model runs' worth". Writes
+``benchmarks/results/diagnose_30min.json``. Target: under 5 minutes on 2 cores.
+
+    .venv/bin/python benchmarks/bench_diagnose.py [--minutes 30]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import machine  # noqa: E402
+
+from hoist_estimator.diagnosis.cases import draw_case, simulate_case  # noqa: E402
+from hoist_estimator.diagnosis.prediction import predict_pins  # noqa: E402
+from hoist_estimator.io.config import load_config  # noqa: E402
+from hoist_estimator.io.recording_bag import read_recording, write_recording  # noqa: E402
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--minutes", type=float, default=30.0)
+    args = ap.parse_args()
+    cfg = load_config()
+    case = draw_case(cfg, ("sheave_friction", "sensor_dynamics"), 13,
+                     duration_s=60.0 * args.minutes)
+    print(case.describe(), flush=True)
+    rec, base = simulate_case(cfg, case)
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / "lift"
+        write_recording(rec, bag)
+        t0 = time.perf_counter()
+        predict_pins(base, read_recording(bag), settle_s=0.0)
+        one_run = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "hoist_estimator.cli", "diagnose", str(bag),
+                               "--baseline-effects", ",".join(case.baseline), "--json"],
+                              stdout=subprocess.PIPE, stderr=None, text=True)
+        total = time.perf_counter() - t0
+    if proc.returncode != 0:
+        print(f"diagnose failed with exit {proc.returncode}", file=sys.stderr)
+        return 1
+    res = json.loads(proc.stdout)
+    out = {"machine": machine(), "minutes": args.minutes, "case": case.describe(),
+           "hidden": list(case.hidden), "identified": res["identified"],
+           "gap_before": res["gap_before"], "gap_after": res["gap_after"],
+           "wall_s": total, "engine_s": res["elapsed_s"], "model_runs": res["model_runs"],
+           "one_model_run_s": one_run, "wall_in_model_runs": total / one_run,
+           "target_s": 300.0}
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / "diagnose_30min.json").write_text(json.dumps(out, indent=1) + "\n")
+    print(f"{args.minutes:.0f} min bag: identified {res['identified']} (hidden "
+          f"{list(case.hidden)}), gap {res['gap_before']:.3f} -> {res['gap_after']:.3f}; "
+          f"{total:.0f} s wall ({res['model_runs']} model runs; one whole-bag run "
+          f"{one_run:.1f} s = {total / one_run:.0f} of those), target 300 s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
