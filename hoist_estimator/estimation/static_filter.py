@@ -41,7 +41,15 @@ class LevelFilterSettings:
     Attributes
     ----------
     q_rel_per_sqrt_s : float
-        Random walk of f while idle and steady, relative to f [1/sqrt(s)] (0.1 % in 100 s).
+        Random walk of f while idle and steady, relative to f [1/sqrt(s)] (0.02 % in 100 s:
+        a free-hanging load does not change; a real change shows as persistent innovations,
+        see ``inflate_sigma``).
+    q_b_per_sqrt_s : float
+        Random walk of each b_i while idle [1/sqrt(s)] (0.3 % in 100 s): the friction state
+        drifts as sheaves slip under the waves' dynamic load, and the model's stick-slip is
+        not in step with the real one to a tenth of a percent. Measured (one hour, Hs 2 m, 11
+        operations): with f wandering instead (q_rel 1e-4, q_b 0) the static error 40 s after
+        the operations reached 0.8 %; with these values it stays within 0.15 %.
     q_fast_rel_per_sqrt_s : float
         Random walk of f while the innovations show the load moving [1/sqrt(s)].
     q_operating_rel_per_sqrt_s : float
@@ -59,7 +67,8 @@ class LevelFilterSettings:
         friction error (moved into the b_i) [-].
     """
 
-    q_rel_per_sqrt_s: float = 0.0001
+    q_rel_per_sqrt_s: float = 0.00002
+    q_b_per_sqrt_s: float = 0.0003
     q_fast_rel_per_sqrt_s: float = 0.02
     q_operating_rel_per_sqrt_s: float = 0.02
     inflate_sigma: float = 4.0
@@ -128,6 +137,9 @@ class CraneLoadFilter:
             else:
                 q = self.s.q_fast_rel_per_sqrt_s if self.fast else self.s.q_rel_per_sqrt_s
             self.P[0, 0] += (q * abs(self.x[0])) ** 2 * dt
+            if not operating and self.s.q_b_per_sqrt_s > 0:
+                for i in range(1, self.n + 1):
+                    self.P[i, i] += self.s.q_b_per_sqrt_s ** 2 * dt
         self._t = t_s if self._t is None else max(self._t, t_s)
         if (self._op_end is not None and self._f_pre is not None
                 and t_s - self._op_end >= self.s.settle_s):

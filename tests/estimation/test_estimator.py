@@ -147,3 +147,39 @@ def test_overload_raised_within_one_second_of_the_truth_crossing(seed):
     assert truth_at_raise >= 0.99 * limit, (t_cross, t_raise, truth_at_raise / limit)
     # and nothing else: the pick-up is no dynamic event (DAF) and the model stays consistent
     assert {a.code for a in res.alarms} == {"OVERLOAD"}, [a.code for a in res.alarms]
+
+
+@pytest.fixture(scope="module")
+def waves_result():
+    """15 min of the dual lift in Hs 2 m with a hoist or lower every 150 s (coupled truth)."""
+    from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
+    sc = LiftScenario(name="crane_ops", duration_s=900.0, seed=2, operation_interval_s=150.0,
+                      sea=SeaState(hs_m=2.0, tp_s=10.0))
+    rec, _ = simulate_lift(CFG, sc)
+    return rec, replay(CFG, rec.without_truth())
+
+
+def test_in_waves_static_after_operations_and_hook_load_against_the_plc(waves_result):
+    """Issue #5 point 1 in Hs 2 m: 40 s after each hoist and lower the static weight is within
+    0.5 % of the truth on both cranes (the PLC reading is ~5 % off), the hook-load RMS error
+    is at least 5 x smaller than the PLC's, and the dynamic part's std is within 10 % of the
+    truth's; no alarm."""
+    rec, res = waves_result
+    err = truth_errors(res, rec)
+    assert res.alarms == []
+    for crane in ("ps", "sb"):
+        e, tr, st = res.estimates[crane], rec.truth_of(crane), rec.state(crane)
+        assert err[crane]["plc_load_rms_N"] > 5.0 * err[crane]["hook_load_rms_N"], err[crane]
+        assert abs(err[crane]["dynamic_std_ratio"] - 1.0) < 0.1, err[crane]
+        assert err[crane]["plc_load_rms_percent"] > 3.0, err[crane]
+        v = st.winch_speed_m_s.mean(axis=1)
+        moving = np.abs(v) > 0.01
+        ends = st.t_s[1:][moving[:-1] & ~moving[1:]]
+        assert len(ends) >= 4
+        for t_end in ends:
+            t = t_end + 40.0
+            if t > e["t_s"][-1]:
+                continue
+            k = int(np.searchsorted(e["t_s"], t))
+            true = float(np.interp(t, tr.t_s, tr.static_load_N))
+            assert abs(e["static_load_N"][k] / true - 1.0) < 0.005, (crane, t_end)
