@@ -22,7 +22,8 @@
    residual of a model that misses something is not white, and counting every sample would
    make any extra parameter look significant).
 4. The candidate with the most negative BIC change is added if that change is below
-   ``-bic_threshold`` and it shrinks the held-out gap by at least ``min_gain``; its fitted
+   ``-bic_threshold`` and it shrinks the held-out gap by at least ``min_gain`` (and by
+   ``min_gap_drop`` absolute); its fitted
    parameters stay in the model. Repeat from 2 until nothing fires, nothing helps enough,
    ``max_effects`` were added, or the held-out residual is white and uncorrelated with the
    inputs. An added effect must also not colour the held-out residual (the Ljung-Box Q summed
@@ -87,6 +88,9 @@ class DiagnoseSettings:
         BIC decrease an added effect must bring on the held-out part [-].
     min_gain : float
         Relative shrink of the held-out gap an added effect must bring [-].
+    min_gap_drop : float
+        Absolute shrink of the held-out gap an added effect must bring [-] (near the floor of
+        the friction's stick-slip a fifth of a small gap is no evidence).
     max_effects : int
         Most effects added.
     fit_window_s : float
@@ -102,9 +106,10 @@ class DiagnoseSettings:
     explained_threshold: float = 0.25
     bic_threshold: float = 10.0
     min_gain: float = 0.2
+    min_gap_drop: float = 0.03
     max_effects: int = 3
     fit_window_s: float = 600.0
-    max_evals: int = 12
+    max_evals: int = 14
 
     def __post_init__(self) -> None:
         if not 0.1 <= self.holdout_fraction <= 0.7:
@@ -279,8 +284,15 @@ def _fit_rerun(cand: Candidate, cfg: Config, runner: _Runner, t_fit: tuple[float
         return cache[key]
 
     if len(params) == 1:
-        res = minimize_scalar(lambda u: sse_of(np.array([u])), bounds=(0.0, 1.0),
-                              method="bounded", options={"xatol": 0.01, "maxiter": max_evals})
+        # a coarse grid first (the stick-slip makes the objective rough), then a bounded
+        # search between the best grid point's neighbours
+        grid = np.linspace(0.05, 0.95, 7)
+        vals = [sse_of(np.array([u])) for u in grid]
+        k = int(np.argmin(vals))
+        lo, hi = (grid[k - 1] if k > 0 else 0.0), (grid[k + 1] if k < grid.size - 1 else 1.0)
+        res = minimize_scalar(lambda u: sse_of(np.array([u])), bounds=(lo, hi),
+                              method="bounded",
+                              options={"xatol": 0.005, "maxiter": max(max_evals - 7, 3)})
         best = np.array([res.x])
     else:
         x0 = np.array([_to_unit(p, p.start) for p in params])
@@ -562,6 +574,7 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
         best.whiteness = (q_old, q_new)
         enough = (best.delta_bic < -settings.bic_threshold
                   and best.heldout_gap <= (1.0 - settings.min_gain) * cur_gap.gap
+                  and cur_gap.gap - best.heldout_gap >= settings.min_gap_drop
                   and q_new <= 1.1 * q_old)
         if not enough:
             stop = (f"no candidate helps enough (best {best.name}: held-out gap "

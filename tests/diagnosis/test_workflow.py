@@ -115,11 +115,11 @@ def test_fitted_parameters_are_the_hidden_ones(results):
     assert p["sensor_id"] == cases["calibration"].values["pin_calibration"]["sensor_id"]
 
 
-@pytest.mark.xfail(reason="measured (seed 101, 1859 t): named, but the held-out gap shrinks only "
-                          "0.177 -> 0.137 (23 %): the heave mode is far above the wave band, so "
-                          "the load follows the waves nearly quasi-statically and the rope's "
-                          "stiffness barely reaches the pins (at the 6000 t plan: < 3 % of the "
-                          "pin noise, invisible)", strict=False)
+@pytest.mark.xfail(reason="measured: not identifiable from free-hanging pins. The heave mode is "
+                          "far above the wave band, so the load follows the waves almost "
+                          "quasi-statically and the rope's stiffness barely reaches the pins "
+                          "(at the 6000 t plan < 3 % of the pin noise); at 1500-2500 t the study "
+                          "names it in 4 of 10 cases, the gap halves in 2", strict=False)
 def test_hidden_nonlinear_stiffness_is_named(results):
     _named_and_shrunk(results["stiffness"], ["nonlinear_wire_stiffness"])
 
