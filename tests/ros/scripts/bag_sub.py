@@ -39,7 +39,9 @@ def main():
     specs = [x.split("=", 1) for x in sys.argv[4:]]
     rclpy.init()
     node = rclpy.create_node("hoist_test_bag_subscriber")
-    qos = QoSProfile(depth=qos_profile_sensor_data.depth, history=qos_profile_sensor_data.history,
+    # the sensor-data profile with a deeper reader queue (a local setting, no effect on QoS
+    # matching): a loaded test machine must not drop best-effort samples in this subscriber
+    qos = QoSProfile(depth=200, history=qos_profile_sensor_data.history,
                      reliability=qos_profile_sensor_data.reliability,
                      durability=qos_profile_sensor_data.durability)
     records = []
