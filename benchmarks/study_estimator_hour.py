@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from hoist_estimator.estimation.estimator import EstimatorSettings
-from hoist_estimator.estimation.replay import replay, truth_errors
+from hoist_estimator.estimation.replay import (replay, static_errors_after_operations,
+                                               truth_errors)
 from hoist_estimator.io.config import load_config
 from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
 
@@ -51,20 +52,7 @@ def main() -> int:
                {"t_s": a.t_s, "crane": a.crane, "code": a.code, "level": int(a.level)}
                for a in res.alarms], "cranes": {}}
     for crane, e in err.items():
-        est = res.estimates[crane]
-        tr = rec.truth_of(crane)
-        st = rec.state(crane)
-        v = st.winch_speed_m_s.mean(axis=1)
-        moving = np.abs(v) > 0.01
-        ends = st.t_s[1:][moving[:-1] & ~moving[1:]]
-        static_err = []
-        for t_end in ends:
-            t_read = t_end + 40.0
-            if t_read > est["t_s"][-1]:
-                continue
-            k = int(np.searchsorted(est["t_s"], t_read))
-            s_true = float(np.interp(t_read, tr.t_s, tr.static_load_N))
-            static_err.append(100 * (est["static_load_N"][k] - s_true) / s_true)
+        static_err = [100.0 * e_ for _, e_ in static_errors_after_operations(res, rec, crane)]
         out["cranes"][crane] = dict(e, rms_ratio_plc_over_estimate=e["plc_load_rms_N"]
                                     / e["hook_load_rms_N"],
                                     static_error_after_ops_percent=static_err)

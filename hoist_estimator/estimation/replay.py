@@ -21,7 +21,8 @@ from hoist_estimator.estimation.records import (AlarmEvent, CraneStateSample, Mr
 from hoist_estimator.io.config import Config
 from hoist_estimator.simulation.recording import Recording
 
-__all__ = ["recording_samples", "ReplayResult", "replay", "truth_errors"]
+__all__ = ["recording_samples", "ReplayResult", "replay", "truth_errors",
+           "static_errors_after_operations"]
 
 
 def _mru_samples(m) -> Iterator[MruSample]:
@@ -156,3 +157,26 @@ def truth_errors(result: ReplayResult, rec: Recording) -> dict[str, dict[str, fl
                                   if np.std(dyn_true) > 0 else float("nan")),
         }
     return out
+
+
+def static_errors_after_operations(result: ReplayResult, rec: Recording, crane: str,
+                                   delay_s: float = 40.0, speed_threshold_m_s: float = 0.01
+                                   ) -> list[tuple[float, float]]:
+    """The static-load estimate's error against the truth ``delay_s`` [s] after the end of each
+    winch operation of ``crane`` (mean winch speed above ``speed_threshold_m_s`` [m/s] in the
+    recording's crane state): ``[(t_end_s, error_fraction), ...]``, error = estimate / true - 1.
+    Operations ending later than ``delay_s`` before the last estimate are left out."""
+    est, tr, st = result.estimates[crane], rec.truth_of(crane), rec.state(crane)
+    v = st.winch_speed_m_s.mean(axis=1)
+    moving = np.abs(v) > speed_threshold_m_s
+    ends = st.t_s[1:][moving[:-1] & ~moving[1:]]
+    out = []
+    for t_end in ends:
+        t_read = float(t_end) + delay_s
+        if est["t_s"].size == 0 or t_read > est["t_s"][-1]:
+            continue
+        k = int(np.searchsorted(est["t_s"], t_read))
+        true = float(np.interp(t_read, tr.t_s, tr.static_load_N))
+        out.append((float(t_end), float(est["static_load_N"][k] / true - 1.0)))
+    return out
+

@@ -13,7 +13,8 @@ import pytest
 
 from hoist_estimator.estimation.estimator import Estimator
 from hoist_estimator.estimation.coupled_plant import make_plant
-from hoist_estimator.estimation.replay import recording_samples, replay, truth_errors
+from hoist_estimator.estimation.replay import (recording_samples, replay,
+                                               static_errors_after_operations, truth_errors)
 from hoist_estimator.io.config import load_config
 from hoist_estimator.simulation.crane_ops import CraneOpsScenario, simulate_crane_ops
 from hoist_estimator.simulation.recording import Recording
@@ -168,18 +169,10 @@ def test_in_waves_static_after_operations_and_hook_load_against_the_plc(waves_re
     err = truth_errors(res, rec)
     assert res.alarms == []
     for crane in ("ps", "sb"):
-        e, tr, st = res.estimates[crane], rec.truth_of(crane), rec.state(crane)
         assert err[crane]["plc_load_rms_N"] > 5.0 * err[crane]["hook_load_rms_N"], err[crane]
         assert abs(err[crane]["dynamic_std_ratio"] - 1.0) < 0.1, err[crane]
         assert err[crane]["plc_load_rms_percent"] > 3.0, err[crane]
-        v = st.winch_speed_m_s.mean(axis=1)
-        moving = np.abs(v) > 0.01
-        ends = st.t_s[1:][moving[:-1] & ~moving[1:]]
-        assert len(ends) >= 4
-        for t_end in ends:
-            t = t_end + 40.0
-            if t > e["t_s"][-1]:
-                continue
-            k = int(np.searchsorted(e["t_s"], t))
-            true = float(np.interp(t, tr.t_s, tr.static_load_N))
-            assert abs(e["static_load_N"][k] / true - 1.0) < 0.005, (crane, t_end)
+        after = static_errors_after_operations(res, rec, crane)
+        assert len(after) >= 4
+        for t_end, e in after:
+            assert abs(e) < 0.005, (crane, t_end, e)
