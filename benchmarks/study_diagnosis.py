@@ -95,6 +95,10 @@ def main() -> int:
              "| hidden | cases | named | named and gap -50 % | median shrink | min shrink | "
              "median time [s] |", "|---|---|---|---|---|---|---|"]
     for g, p in per.items():
+        if g == "none":  # a control has nothing to shrink: "named" means identified == []
+            lines.append(f"| {g} | {p['cases']} | {100 * p['named_share']:.0f} % | - | - | - | "
+                         f"{p['median_elapsed_s']:.0f} |")
+            continue
         lines.append(f"| {g} | {p['cases']} | {100 * p['named_share']:.0f} % | "
                      f"{100 * p['shrink_ge_50_share']:.0f} % | {100 * p['median_shrink']:.0f} % |"
                      f" {100 * p['min_shrink']:.0f} % | {p['median_elapsed_s']:.0f} |")

@@ -239,12 +239,10 @@ def _from_unit(p: Param, u: float) -> float:
 class _Runner:
     """Model runs of one diagnosis (counts them; one place for the prediction's options)."""
 
-    def __init__(self, rec: Recording, settle_s: float | None,
-                 progress: Callable[[str], None] | None) -> None:
+    def __init__(self, rec: Recording, settle_s: float | None) -> None:
         self.rec = rec
         self.kw = {} if settle_s is None else {"settle_s": float(settle_s)}
         self.runs = 0
-        self.progress = progress
 
     def predict(self, cfg: Config, t_end_s: float | None = None) -> PinPrediction:
         self.runs += 1
@@ -511,7 +509,7 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
     settle = settings.settle_s
     if settle is None and starts_at_rest(rec):
         settle = 0.0
-    runner = _Runner(rec, settle, progress)
+    runner = _Runner(rec, settle)
     say("baseline model on the measured inputs ...")
     base_full = runner.predict(cfg)
     span = (base_full.t_start_s, base_full.t_end_s)
