@@ -57,6 +57,8 @@ def main() -> int:
     ap.add_argument("--first-seed", type=int, default=1000)
     ap.add_argument("--duration", type=float, default=360.0, help="bag length [s]")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--name", default="diagnosis_study",
+                    help="results file name (benchmarks/results/NAME.json and .md)")
     args = ap.parse_args()
     groups = [(e,) for e in EFFECT_NAMES] + [(), TWO]
     jobs = [(g, args.first_seed + k, args.duration) for g in groups for k in range(args.seeds)]
@@ -87,7 +89,7 @@ def main() -> int:
            "duration_s": args.duration, "wall_s": wall, "per_group": per,
            "confusion": {k: dict(v) for k, v in confusion.items()}, "cases": rows}
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "diagnosis_study.json").write_text(json.dumps(out, indent=1) + "\n")
+    (RESULTS / f"{args.name}.json").write_text(json.dumps(out, indent=1) + "\n")
     cols = sorted({c for v in confusion.values() for c in v})
     lines = [f"Diagnosis study: {args.seeds} cases per group, {args.duration:.0f} s free-hanging "
              f"dual-lift bags, seeds {args.first_seed}-{args.first_seed + args.seeds - 1}; "
@@ -107,7 +109,7 @@ def main() -> int:
               "|---" * (len(cols) + 1) + "|"]
     for g in per:
         lines.append(f"| {g} | " + " | ".join(str(confusion[g].get(c, 0)) for c in cols) + " |")
-    (RESULTS / "diagnosis_study.md").write_text("\n".join(lines) + "\n")
+    (RESULTS / f"{args.name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
 
