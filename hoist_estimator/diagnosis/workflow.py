@@ -133,6 +133,10 @@ class CandidateResult:
     model_runs: int = 0
     refits: dict = field(default_factory=dict)
     whiteness: tuple = ()
+    # the fitted model (held for the selection; not part of the JSON)
+    prediction: PinPrediction | None = field(default=None, repr=False)
+    config: Config | None = field(default=None, repr=False)
+    heldout: GapStats | None = field(default=None, repr=False)
 
     def to_json(self) -> dict:
         return {"name": self.name, "score_t": _r(self.score_t), "fired": self.fired,
@@ -200,10 +204,11 @@ def _r(x: float) -> float | None:
 # ---------------------------------------------------------------------------------------------
 
 
-def _aligned(a: PinPrediction, b: PinPrediction, t0: float, t1: float):
-    """Per pin: residual of ``a`` and the footprint b - a on the samples both cover."""
-    res, foot = [], []
-    for tr in a.traces:
+def _aligned(a: PinPrediction, b: PinPrediction, t0: float, t1: float, noise: list[float]):
+    """Per pin: residual of ``a``, the footprint b - a on the samples both cover, and the pin's
+    noise variance (``noise`` per trace of ``a``); pins without common samples are left out."""
+    res, foot, var = [], [], []
+    for tr, v in zip(a.traces, noise):
         try:
             tb = b.pin(tr.crane, tr.sensor_id)
         except KeyError:
@@ -216,7 +221,8 @@ def _aligned(a: PinPrediction, b: PinPrediction, t0: float, t1: float):
             continue
         res.append(tr.residual_N[ma])
         foot.append(tb.model_pin_force_N[mb] - tr.model_pin_force_N[ma])
-    return res, foot
+        var.append(v)
+    return res, foot, var
 
 
 def _residuals(pred: PinPrediction) -> list[np.ndarray]:
@@ -425,10 +431,10 @@ def _probe(cand: Candidate, cfg: Config, base: PinPrediction, runner: _Runner,
             probe = runner.predict(cand.apply(cfg, vals), t_end_s=t1)
         else:
             probe = base.with_sensor_effects(cand.apply(cfg, vals))
-        res, foot = _aligned(base, probe, t0, t1 - 1.0)
+        res, foot, var = _aligned(base, probe, t0, t1 - 1.0, noise)
         t = abs(score_t(res, foot))
         if t > best[0]:
-            best = (t, explained_fraction(res, foot, noise[:len(res)]))
+            best = (t, explained_fraction(res, foot, var))
     return best
 
 
@@ -559,7 +565,7 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
             cr.heldout_gap = gh.gap
             k = len(cand.params) + len(cand.discrete)
             cr.delta_bic = _delta_bic(gh.sse_N2, cur_gap.sse_N2, n_eff, k)
-            cr._pred, cr._cfg, cr._gap = pred, new_cfg, gh  # type: ignore[attr-defined]
+            cr.prediction, cr.config, cr.heldout = pred, new_cfg, gh
             say(f"  fit {cand.name}: {_fmt(cr.params)}; held-out gap {cur_gap.gap:.3f} -> "
                 f"{gh.gap:.3f}, dBIC {cr.delta_bic:.0f}")
         rounds.append(results)
@@ -568,7 +574,7 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
             stop = "no candidate's signature fired"
             break
         best = min(fitted, key=lambda c: c.delta_bic)
-        q_old, q_new = _ljung_box_total(held(current)), _ljung_box_total(held(best._pred))
+        q_old, q_new = _ljung_box_total(held(current)), _ljung_box_total(held(best.prediction))
         best.whiteness = (q_old, q_new)
         enough = (best.delta_bic < -settings.bic_threshold
                   and best.heldout_gap <= (1.0 - settings.min_gain) * cur_gap.gap
@@ -593,7 +599,7 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
                                                         "delta_bic": _r(c.delta_bic)}
                                                for c in results if c is not best}}))
         say(f"added {best.name}: held-out gap {cur_gap.gap:.3f} -> {best.heldout_gap:.3f}")
-        current, cur_cfg, cur_gap = best._pred, best._cfg, best._gap  # type: ignore[attr-defined]
+        current, cur_cfg, cur_gap = best.prediction, best.config, best.heldout
         if _residual_is_white(held(current)):
             stop = "the held-out residual is white and uncorrelated with the inputs"
             break

@@ -323,7 +323,7 @@ class Estimator:
                 c.history.popleft()
             rec = self._estimate(c, t, model)
             out.estimates.append(rec)
-            follow[c.name] = rec
+            follow[c.name] = (rec, model.hook_static_N)
             ratio = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
             lo, hi = self.settings.reset_band
             if not lo <= ratio <= hi and rec.winch_mode == WINCH_IDLE:
@@ -339,19 +339,19 @@ class Estimator:
                 c.history.clear()
         return out
 
-    def _follow(self, t: float, recs: dict[str, HookLoadEstimateRecord]) -> None:
-        """Let the model carry the estimated static loads (first-order lag, while operating)."""
+    def _follow(self, t: float, recs: dict[str, tuple[HookLoadEstimateRecord, float]]) -> None:
+        """Let the model carry the estimated static loads (first-order lag, while operating);
+        ``recs``: per crane, this tick's estimate and the model's static hook load [N]."""
         tau = self.settings.load_follow_tau_s
         carry = getattr(self.plant, "carry", None)
         if carry is None or tau <= 0 or not recs:
             return
-        if not any(r.winch_mode != WINCH_IDLE for r in recs.values()):
+        if not any(r.winch_mode != WINCH_IDLE for r, _ in recs.values()):
             return
         dt = t - self._last_follow if math.isfinite(self._last_follow) else 0.0
         a = 1.0 - math.exp(-max(dt, 0.0) / tau)
         target = {}
-        for name, r in recs.items():
-            now = self.plant.output(name).hook_static_N
+        for name, (r, now) in recs.items():
             target[name] = now + a * (r.static_load_N - now)
         carry(target)
         self._last_follow = t
