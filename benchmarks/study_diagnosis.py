@@ -34,12 +34,13 @@ TWO = ("sheave_friction", "sensor_dynamics")
 
 
 def _one(job):
-    hidden, seed, duration = job
-    case = draw_case(CFG, hidden, seed, duration_s=duration)
+    label, hidden, scenario, seed, duration = job
+    case = draw_case(CFG, hidden, seed, duration_s=duration, scenario=scenario)
     rec, base = simulate_case(CFG, case)
     t0 = time.perf_counter()
     res = diagnose(base, rec)
-    return {"hidden": list(hidden), "seed": seed, "case": case.describe(),
+    return {"group": label, "hidden": list(hidden), "seed": seed, "case": case.describe(),
+            "scenario": case.scenario.name,
             "identified": res.identified, "gap_before": res.gap_before,
             "gap_after": res.gap_after, "stop": res.stop_reason,
             "elapsed_s": time.perf_counter() - t0, "model_runs": res.model_runs,
@@ -59,28 +60,41 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--name", default="diagnosis_study",
                     help="results file name (benchmarks/results/NAME.json and .md)")
+    ap.add_argument("--groups", default=None,
+                    help="comma-separated groups to run (default: all): effect names, 'none' "
+                         "(free-hanging controls), 'none_quay' (quay-lift controls), 'two' "
+                         f"({'+'.join(TWO)})")
     args = ap.parse_args()
-    groups = [(e,) for e in EFFECT_NAMES] + [(), TWO]
-    jobs = [(g, args.first_seed + k, args.duration) for g in groups for k in range(args.seeds)]
+    every = {e: (e, (e,), None) for e in EFFECT_NAMES}
+    every.update({"none": ("none", (), None), "none_quay": ("none_quay", (), "quay_lift"),
+                  "two": (_label(TWO), TWO, None)})
+    chosen = list(EFFECT_NAMES) + ["none", "none_quay", "two"] if args.groups is None \
+        else [g.strip() for g in args.groups.split(",") if g.strip()]
+    unknown = [g for g in chosen if g not in every]
+    if unknown or not chosen:
+        ap.error(f"unknown group(s) {', '.join(unknown) or '(none given)'}; known: "
+                 f"{', '.join(every)}")
+    groups = [every[g] for g in chosen]
+    jobs = [(*g, args.first_seed + k, args.duration) for g in groups for k in range(args.seeds)]
     t0 = time.perf_counter()
     rows = []
     with mp.get_context("fork").Pool(args.jobs) as pool:
         for i, r in enumerate(pool.imap_unordered(_one, jobs), 1):
             rows.append(r)
-            print(f"[{i}/{len(jobs)} {time.perf_counter() - t0:6.0f} s] {_label(r['hidden']):40s}"
+            print(f"[{i}/{len(jobs)} {time.perf_counter() - t0:6.0f} s] {r['group']:40s}"
                   f" -> {_label(r['identified']):40s} gap {r['gap_before']:.3f} -> "
                   f"{r['gap_after']:.3f}", flush=True)
     wall = time.perf_counter() - t0
     confusion: dict[str, Counter] = defaultdict(Counter)
     per = {}
-    for g in groups:
-        sel = [r for r in rows if tuple(r["hidden"]) == g]
+    for label, g, _ in groups:
+        sel = [r for r in rows if r["group"] == label]
         for r in sel:
-            confusion[_label(g)][_label(r["identified"])] += 1
+            confusion[label][_label(r["identified"])] += 1
         named = [sorted(r["identified"]) == sorted(g) for r in sel]
         shrink = [1.0 - r["gap_after"] / r["gap_before"] if r["gap_before"] > 0 else 0.0
                   for r in sel]
-        per[_label(g)] = {
+        per[label] = {
             "cases": len(sel), "named_share": float(np.mean(named)),
             "shrink_ge_50_share": float(np.mean([n and s >= 0.5 for n, s in zip(named, shrink)])),
             "median_shrink": float(np.median(shrink)), "min_shrink": float(np.min(shrink)),
@@ -91,13 +105,14 @@ def main() -> int:
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"{args.name}.json").write_text(json.dumps(out, indent=1) + "\n")
     cols = sorted({c for v in confusion.values() for c in v})
-    lines = [f"Diagnosis study: {args.seeds} cases per group, {args.duration:.0f} s free-hanging "
-             f"dual-lift bags, seeds {args.first_seed}-{args.first_seed + args.seeds - 1}; "
+    lines = [f"Diagnosis study: {args.seeds} cases per group, {args.duration:.0f} s dual-lift "
+             "bags (free hanging; quay lift for nonlinear_wire_stiffness and none_quay), "
+             f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}; "
              f"{machine()['cpu_model']}, {args.jobs} jobs, {wall / 60:.1f} min.", "",
              "| hidden | cases | named | named and gap -50 % | median shrink | min shrink | "
              "median time [s] |", "|---|---|---|---|---|---|---|"]
     for g, p in per.items():
-        if g == "none":  # a control has nothing to shrink: "named" means identified == []
+        if g.startswith("none"):  # a control has nothing to shrink: "named" means identified == []
             lines.append(f"| {g} | {p['cases']} | {100 * p['named_share']:.0f} % | - | - | - | "
                          f"{p['median_elapsed_s']:.0f} |")
             continue

@@ -20,7 +20,11 @@ wire_damping, boom_flexibility) is tested for its signature in the residual; tho
 are fitted on the fit part and judged on the held-out part (BIC change after the penalty for
 their parameters). The best one is added and the search repeats, until nothing fires or helps
 enough, the residual is white and uncorrelated with the inputs, or --max-effects were added.
-Only what a vessel records is used: never /truth topics or bag metadata.
+Only what a vessel records is used: never /truth topics or bag metadata. A bag whose pins
+start below 60 % of the free-hanging load starts with the load landed on a fixed support (a
+quay lift: the winches lift it off); the model sets it down with what the pins say the hooks
+carry. The wire's nonlinear stiffness is only tested in a bag whose hook load changes by 25 %
+or more (a lift-off or set-down): with the load hanging free it does not reach the pins.
 
 Gap: sqrt(max(sum r^2 - n sigma_pin^2, 0) / sum (y - mean y)^2) over the pins on the held-out
 part (r = measured - predicted reading, y = measured reading, sigma_pin = the config's pin
@@ -43,8 +47,9 @@ new report is complete.
 JSON (stdout, one document): {"identified": [effect names in the order added, [] when nothing
 is missing], "gap_before", "gap_after" (held-out gap), "steps": [{"name", "params",
 "gap_before", "gap_after", "evidence"}], "where": [{"kind": time|frequency|sensors|residual,
-"pin", ...}], "baseline_effects", "fit_part_s", "heldout_part_s", "rounds": [[{"name",
-"score_t", "explained", "fired", "params", "fit_gap", "heldout_gap", "delta_bic", ...}]],
+"pin", ...}], "baseline_effects", "landed_support_N" (0: the load hangs free at the start),
+"fit_part_s", "heldout_part_s", "rounds": [[{"name", "score_t", "explained", "note", "fired",
+"params", "fit_gap", "heldout_gap", "delta_bic", ...}]],
 "stop_reason", "elapsed_s", "model_runs", "report" (the report.md path, with --report)}
 """
 

@@ -5,21 +5,29 @@ whose truth runs the baseline's effects plus the hidden ones, and the baseline t
 diagnosis starts from (the config's effects less the hidden ones). Drawn per case:
 
 =====================  =====================================================================
-scenario               ``free_hanging`` (the waves fade in over 30 s from rest), dual lift
+scenario               ``free_hanging`` (the waves fade in over 30 s from rest), dual lift;
+                       for a hidden ``nonlinear_wire_stiffness`` ``quay_lift`` (see below)
 duration               ``duration_s`` (default 360 s)
 sea state              Hs uniform 1.5-3.0 m, Tp uniform 8-12 s, gamma 3.3, heading uniform
-                       120-180 deg (bow-quartering to head seas)
-load                   the config's lift plan (``load.mass_t``); for a hidden
-                       ``nonlinear_wire_stiffness`` uniform 1500-2500 t (see below)
+                       120-180 deg (bow-quartering to head seas); ``quay_lift``: a sheltered
+                       harbour, Hs uniform 0.05-0.15 m, Tp uniform 4-6 s
+load                   the config's lift plan (``load.mass_t``)
 hidden effect values   :func:`~hoist_estimator.diagnosis.catalogue.draw_hidden` (the
                        catalogue's ranges)
 seeds                  the case seed sets the draw, the wave phases and the pin noise
 =====================  =====================================================================
 
-Why light loads for a hidden nonlinear stiffness: the config's EA(eps) reaches its plateau at
-0.5 % strain; the planned 5800 t dual lift strains the falls ~0.36 %, where EA is within 3-5 %
-of the plateau the linear rope uses, and the effect changes the pins by 2 % of their noise
-(measured): it is physically invisible. At 1500-2500 t (0.1-0.15 % strain) EA is 15-35 % lower.
+Why a quay lift for a hidden nonlinear stiffness: while the load hangs free its heave mode on
+the hoist wires (0.87 s at 6000 t, ``hoist-estimator modes``) lies far above the wave band,
+so the hook load follows the vessel quasi-statically and hardly depends on the rope's
+stiffness: the effect changed the pins of free-hanging bags by 2 % of their noise at 6000 t,
+and at 1500-2500 t (0.1-0.15 % strain, EA 15-35 % below the plateau) it was named in 4 of 10
+cases (session-2 study). When the winches lift a landed load off, the hook load follows the
+payout through the rope's stiffness from the landed tension up to the weight, across the
+whole strain range where EA(eps) differs from the linear rope: that is where an engineer
+would look for it. The quay does not move with the waves; a crane vessel lifts off a fixed
+support only in sheltered water (at Hs 0.5 m the boom tips heave centimetres against the
+landed load and the rope goes slack), hence the harbour sea state.
 """
 from __future__ import annotations
 
@@ -71,18 +79,27 @@ class Case:
 
 
 def draw_case(cfg: Config, hidden: tuple[str, ...] | list[str], seed: int, *,
-              duration_s: float = 360.0) -> Case:
-    """Draw a case with these hidden effects (``()``: a control) from the ranges above."""
+              duration_s: float = 360.0, scenario: str | None = None) -> Case:
+    """Draw a case with these hidden effects (``()``: a control) from the ranges above.
+
+    ``scenario`` ``"free_hanging"`` or ``"quay_lift"`` overrides the table's choice (e.g. a
+    quay-lift control)."""
+    if scenario not in (None, "free_hanging", "quay_lift"):
+        raise ValueError(f"scenario must be free_hanging or quay_lift, got {scenario!r}")
     rng = np.random.default_rng(int(seed))
     hidden = tuple(hidden)
     values = {name: draw_hidden(name, rng) for name in hidden}
     load = float(cfg.load.mass_t)
-    if "nonlinear_wire_stiffness" in hidden:
-        load = float(rng.uniform(1500.0, 2500.0))
-    sea = SeaState(hs_m=float(rng.uniform(1.5, 3.0)), tp_s=float(rng.uniform(8.0, 12.0)),
-                   gamma=3.3, heading_rad=math.radians(float(rng.uniform(120.0, 180.0))))
-    sc = LiftScenario(name="free_hanging", duration_s=duration_s, sea=sea,
-                      seed=int(rng.integers(2 ** 31)))
+    quay = ("nonlinear_wire_stiffness" in hidden) if scenario is None \
+        else scenario == "quay_lift"
+    if quay:
+        sea = SeaState(hs_m=float(rng.uniform(0.05, 0.15)), tp_s=float(rng.uniform(4.0, 6.0)),
+                       gamma=3.3, heading_rad=math.radians(float(rng.uniform(120.0, 180.0))))
+    else:
+        sea = SeaState(hs_m=float(rng.uniform(1.5, 3.0)), tp_s=float(rng.uniform(8.0, 12.0)),
+                       gamma=3.3, heading_rad=math.radians(float(rng.uniform(120.0, 180.0))))
+    sc = LiftScenario(name="quay_lift" if quay else "free_hanging", duration_s=duration_s,
+                      sea=sea, seed=int(rng.integers(2 ** 31)))
     baseline = tuple(e for e in cfg.effects.enabled if e not in hidden)
     return Case(hidden, values, baseline, load, sc, int(seed))
 

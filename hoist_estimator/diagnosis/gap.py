@@ -70,6 +70,11 @@ class GapStats:
     n: int
     sse_N2: float
 
+    @property
+    def excess_rms_N(self) -> float:
+        """RMS residual beyond the pin noise [N]: ``sqrt(max(rms^2 - noise^2, 0))``."""
+        return math.sqrt(max(self.rms_residual_N ** 2 - self.noise_rms_N ** 2, 0.0))
+
 
 def noise_variances(cfg: Config, pred: PinPrediction) -> list[float]:
     """Each trace's noise variance [N^2] from the config's ``pins.noise_std_N``."""

@@ -56,7 +56,11 @@ Limits (what the model cannot know from the sensor streams)
   residual is the pin noise plus ~1-2 kN that is not white (RMS 1.1-1.5 x the noise std
   instead of 1.0). Without friction or without operations the residual is the noise.
 * A barge's support force on the load (load transfer and set down, ``full_lift``) is not
-  measured: the model assumes the load hangs free (support 0).
+  measured: the model assumes the load hangs free (support 0) unless the pins start far below
+  the free-hanging load: then the load rests on a fixed support (a quay, ``quay_lift``) that
+  carries what the hooks do not (:func:`landed_support_N`), landed in the model with
+  :meth:`~hoist_estimator.physics.coupled.CoupledLift.land`; the winch payouts then lift it
+  off and set it down through the rope's stiffness.
 """
 from __future__ import annotations
 
@@ -86,6 +90,8 @@ __all__ = [
     "vessel_path",
     "winch_payout_path",
     "predict_pins",
+    "landed_support_N",
+    "LANDED_PIN_FRACTION",
 ]
 
 #: Settling time dropped after the model's start [s] (see the module docstring).
@@ -432,6 +438,9 @@ class PinPrediction:
         Sheaves per crane's reeving.
     static_hook_load_N : ndarray, shape (n_cranes,)
         The model's static hook loads [N] (config load mass).
+    landed_support_N : float
+        Support force under the load at the model's start [N] (:func:`landed_support_N`; 0:
+        the load hangs free).
     model_start_s : float
         Start of the model run [s] (the first usable MRU sample in the window).
     settle_s : float
@@ -448,6 +457,7 @@ class PinPrediction:
     model_n_stuck: np.ndarray
     n_sheaves: tuple[int, ...]
     static_hook_load_N: np.ndarray
+    landed_support_N: float
     model_start_s: float
     settle_s: float
     t_start_s: float
@@ -541,6 +551,44 @@ def _zoh_index(t_src: np.ndarray, t_query: np.ndarray) -> np.ndarray:
     """Index of the last source sample at or before each query time (the first one before
     the source starts)."""
     return np.clip(np.searchsorted(t_src, t_query + 1e-9, side="right") - 1, 0, t_src.size - 1)
+
+
+#: A bag whose pins start below this fraction of the model's free-hanging static pins starts
+#: with the load landed (:func:`landed_support_N`).
+LANDED_PIN_FRACTION = 0.6
+_LANDED_WINDOW_S = 2.0
+
+
+def landed_support_N(cl, rec: Recording, names: Sequence[str], t_start_s: float) -> float:
+    """Support force [N] under the load at ``t_start_s`` read from the pins, 0 if it hangs free.
+
+    The mean pin reading of each crane over the first 2 s, as a fraction rho_c of the model's
+    free-hanging static pin force (``cl`` just reset): the hoist tension is ``rho_c T_c`` of
+    the free-hanging ``T_c``. Below :data:`LANDED_PIN_FRACTION` (on average over the cranes)
+    the load rests on a support that carries ``sum_c T_c (1 - rho_c)`` (each crane's hook
+    gives up its share of the support; clipped to the load's weight). The pins' friction bias
+    (+-5 % of their reading) enters the landed hook load as it enters every reading.
+    """
+    t_full = cl.lift.static_hoist_tension_N()
+    rho = []
+    for c, name in enumerate(names):
+        model = cl.reevings[c].pin_force_N()
+        vals = []
+        for p in rec.pins:
+            if p.crane != name or not 1 <= int(p.sensor_id) <= model.size:
+                continue
+            tp = np.asarray(p.t_s, dtype=float)
+            fp = np.asarray(p.pin_force_N, dtype=float)
+            m = np.isfinite(tp) & np.isfinite(fp) & (tp >= t_start_s) \
+                & (tp < t_start_s + _LANDED_WINDOW_S)
+            if m.any():
+                vals.append(float(np.mean(fp[m])) / float(model[int(p.sensor_id) - 1]))
+        rho.append(float(np.mean(vals)) if vals else 1.0)
+    rho = np.asarray(rho)
+    if not rho.mean() < LANDED_PIN_FRACTION:
+        return 0.0
+    w = cl.lift.geometry.load_mass_kg * cl.lift.linear.gravity_m_per_s2
+    return float(np.clip(np.sum(t_full * (1.0 - rho)), 0.0, w))
 
 
 def predict_pins(cfg: Config, rec: Recording, *, cranes: Sequence[str] | None = None,
@@ -640,6 +688,10 @@ def predict_pins(cfg: Config, rec: Recording, *, cranes: Sequence[str] | None = 
     # the model's reference geometry is the config's hoist length: payout relative to the start
     payout -= payout[0:1]
     cl.reset(prescribed=presc[0])
+    carried = landed_support_N(cl, rec, names, t_a)
+    if carried > 0.0:
+        cl.land(carried)
+        payout += cl.payout_m[None]
     every = max(1, int(round(1.0 / (record_rate_hz * dt))))
     run = cl.run(presc, payout, np.zeros(nt), record_every=every, progress=progress)
     t_rec = t_a + run.t_s
@@ -685,5 +737,5 @@ def predict_pins(cfg: Config, rec: Recording, *, cranes: Sequence[str] | None = 
         cranes=names, traces=tuple(traces), model_t_s=t_rec,
         model_pin_force_N=np.asarray(run.pin_force_N), model_hook_load_N=run.hook_load_N,
         model_n_stuck=run.n_stuck, n_sheaves=n_sheaves,
-        static_hook_load_N=cl.static_hook_load_N(), model_start_s=t_a,
+        static_hook_load_N=cl.static_hook_load_N(), landed_support_N=carried, model_start_s=t_a,
         settle_s=float(settle_s), t_start_s=max(t_first, lo), t_end_s=min(t_last, hi))

@@ -13,7 +13,12 @@
    a missing effect's footprint explains most of the residual (measured 73-97 %), the other
    candidates' a few percent.
    ``pin_calibration`` has four footprints (scale and offset of pin 1 or pin 2) and fires on
-   the largest.
+   the largest. ``nonlinear_wire_stiffness`` is only tested in a bag whose hook load changes
+   by at least ``min_load_range`` of the largest reading (:func:`load_range`: a lift-off or a
+   set-down, where the rope's strain sweeps its range): while the load hangs free the heave
+   mode is far above the waves, the stiffness hardly reaches the pins, and its footprint is
+   the chaotic part of the stick-slip (in the session-2 studies of free-hanging bags it was
+   added after the right effect 3 times in 60 cases and fitted only that floor).
 3. Every candidate that fired is fitted on the fit part (bounded scalar search, Nelder-Mead
    for two parameters, linear least squares for a pin's scale and offset), then judged on
    the held-out part: its held-out residual against the current model's, as a BIC change
@@ -23,13 +28,15 @@
    make any extra parameter look significant).
 4. The candidate with the most negative BIC change is added if that change is below
    ``-bic_threshold`` and it shrinks the held-out gap by at least ``min_gain`` (and by
-   ``min_gap_drop`` absolute); its fitted
+   ``min_gap_drop`` absolute, or the residual beyond the noise by ``min_excess_drop`` pin-noise
+   stds); its fitted
    parameters stay in the model. Repeat from 2 until nothing fires, nothing helps enough,
    ``max_effects`` were added, or the held-out residual is white and uncorrelated with the
-   inputs. An added effect must also not colour the held-out residual (the Ljung-Box Q summed
-   over the pins may grow by at most 10 %): a missing effect's structure leaves the residual
-   with it, while a spurious one fitted to the floor colours it (measured: a stiffness added
-   after a pin calibration took one pin's Ljung-Box p from 0.59 to 5e-6).
+   inputs. The held-out residual's Ljung-Box Q before and after is reported as evidence; it
+   is no criterion (session 2 required Q to grow by at most 10 %, against a stiffness added
+   after a pin calibration in a free-hanging bag; the load-range gate of step 2 now keeps
+   that out, and the Q rule blocked a right ``sensor_dynamics`` after ``sheave_friction``
+   whose remaining residual, the stick-slip floor, is coloured: 0.378 -> 0.268).
 """
 from __future__ import annotations
 
@@ -52,7 +59,7 @@ from hoist_estimator.io.config import Config, replace_effects
 from hoist_estimator.simulation.recording import Recording
 
 __all__ = ["DiagnoseSettings", "CandidateResult", "DiagnosisStep", "DiagnosisResult",
-           "diagnose", "starts_at_rest", "PROBES"]
+           "diagnose", "starts_at_rest", "load_range", "PROBES"]
 
 #: Parameter values at which a candidate's footprints are taken (module docstring, step 2);
 #: the signature is the strongest of them. Default: the catalogue's nominal. Several where
@@ -90,7 +97,15 @@ class DiagnoseSettings:
         Relative shrink of the held-out gap an added effect must bring [-].
     min_gap_drop : float
         Absolute shrink of the held-out gap an added effect must bring [-] (near the floor of
-        the friction's stick-slip a fifth of a small gap is no evidence).
+        the friction's stick-slip a fifth of a small gap is no evidence), unless it lowers
+        the held-out RMS residual beyond the noise by ``min_excess_drop`` pin-noise stds.
+    min_excess_drop : float
+        A drop of the held-out RMS residual beyond the noise (:attr:`GapStats.excess_rms_N`)
+        of this many pin-noise stds counts as an absolute shrink whatever the gap's scale [-].
+        The gap is normalised by the pins' variance, which a lift-off from a landed load makes
+        ~40x larger than the waves do: a 5 kN drop there is a gap drop of 0.02 (measured, quay
+        lift with EA0 1.56e8 N: 0.027 -> 0.008). In a free-hanging bag one noise std (2 kN) is
+        a gap drop of 0.25 or more, so this adds nothing there.
     max_effects : int
         Most effects added.
     fit_window_s : float
@@ -98,6 +113,9 @@ class DiagnoseSettings:
         of a long bag; the probes and the closed-form fits use the whole fit part).
     max_evals : int
         Model runs per parameter of a fit that re-runs the model.
+    min_load_range : float
+        Range of the 10 s mean pin readings, as a share of the largest, a bag needs for
+        ``nonlinear_wire_stiffness`` to be tested [-] (module docstring, step 2).
     """
 
     holdout_fraction: float = 0.4
@@ -107,9 +125,11 @@ class DiagnoseSettings:
     bic_threshold: float = 10.0
     min_gain: float = 0.2
     min_gap_drop: float = 0.03
+    min_excess_drop: float = 1.0
     max_effects: int = 3
     fit_window_s: float = 600.0
     max_evals: int = 14
+    min_load_range: float = 0.25
 
     def __post_init__(self) -> None:
         if not 0.1 <= self.holdout_fraction <= 0.7:
@@ -126,6 +146,7 @@ class CandidateResult:
     score_t: float
     fired: bool
     explained: float = 0.0
+    note: str = ""
     params: dict[str, float] = field(default_factory=dict)
     fit_gap: float = float("nan")
     heldout_gap: float = float("nan")
@@ -140,7 +161,7 @@ class CandidateResult:
 
     def to_json(self) -> dict:
         return {"name": self.name, "score_t": _r(self.score_t), "fired": self.fired,
-                "explained": _r(self.explained),
+                "explained": _r(self.explained), "note": self.note,
                 "params": {k: _r(v) for k, v in self.params.items()},
                 "fit_gap": _r(self.fit_gap), "heldout_gap": _r(self.heldout_gap),
                 "delta_bic": _r(self.delta_bic), "model_runs": self.model_runs,
@@ -187,6 +208,7 @@ class DiagnosisResult:
         return {"identified": list(self.identified), "gap_before": _r(self.gap_before),
                 "gap_after": _r(self.gap_after), "steps": [s.to_json() for s in self.steps],
                 "where": self.where, "baseline_effects": list(self.baseline_effects),
+                "landed_support_N": _r(self.before.landed_support_N),
                 "fit_part_s": [_r(self.span_s[0]), _r(self.split_s)],
                 "heldout_part_s": [_r(self.split_s), _r(self.span_s[1])],
                 "rounds": [[c.to_json() for c in r] for r in self.rounds],
@@ -462,6 +484,25 @@ def _residual_is_white(pred: PinPrediction, max_lag: int = 50) -> bool:
     return True
 
 
+def load_range(pred: PinPrediction, window_s: float = 10.0) -> float:
+    """How much the hook load changes over a bag [-]: per pin the range of its measured
+    readings' ``window_s`` moving mean over the largest |reading| of that mean; the largest
+    over the pins (a free-hanging bag: a few %, the waves average out; a lift-off from the
+    landed tension: ~0.8)."""
+    out = 0.0
+    for tr in pred.traces:
+        y = tr.pin_force_N[np.isfinite(tr.pin_force_N)]
+        if y.size < 3:
+            continue
+        dt = float(np.median(np.diff(tr.t_s))) if tr.t_s.size > 1 else 1.0
+        n = max(1, min(y.size, int(round(window_s / max(dt, 1e-9)))))
+        m = np.convolve(y, np.ones(n) / n, mode="valid")
+        top = float(np.max(np.abs(m)))
+        if top > 0.0:
+            out = max(out, float(m.max() - m.min()) / top)
+    return out
+
+
 def starts_at_rest(rec: Recording, window_s: float = 2.0, fraction: float = 0.02) -> bool:
     """Whether the MRU shows the vessel at rest in the bag's first ``window_s`` [s]: every
     motion and rate below ``fraction`` of its standard deviation over the bag."""
@@ -524,6 +565,7 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
     t_fit_rerun = (span[0], min(split, span[0] + settings.fit_window_s))
     held = lambda p: p.segment(split, None)  # noqa: E731
     g0 = gap(cfg, held(base_full))
+    load_span = load_range(base_full)
     say(f"baseline {list(cfg.effects.enabled) or 'none'}: held-out gap {g0.gap:.3f} "
         f"(RMS residual {g0.rms_residual_N / 1e3:.1f} kN, pin noise {g0.noise_rms_N / 1e3:.1f} kN)")
     current, cur_cfg, cur_gap = base_full, cfg, g0
@@ -535,6 +577,14 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
         n_eff = effective_samples(_residuals(held(current)))
         for cand in CATALOGUE.values():
             if cand.name in cur_cfg.effects.enabled:
+                continue
+            if cand.name == "nonlinear_wire_stiffness" and load_span < settings.min_load_range:
+                cr = CandidateResult(cand.name, 0.0, False, note=(
+                    f"not testable: the hook load varies by {100 * load_span:.0f} % of its "
+                    f"largest reading (needs {100 * settings.min_load_range:.0f} %: a lift-off "
+                    "or set-down)"))
+                results.append(cr)
+                say(f"  signature {cand.name}: {cr.note}")
                 continue
             t, share = _probe(cand, cur_cfg, current, runner, t_fit)
             cr = CandidateResult(cand.name, t, t > settings.score_threshold
@@ -578,8 +628,9 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
         best.whiteness = (q_old, q_new)
         enough = (best.delta_bic < -settings.bic_threshold
                   and best.heldout_gap <= (1.0 - settings.min_gain) * cur_gap.gap
-                  and cur_gap.gap - best.heldout_gap >= settings.min_gap_drop
-                  and q_new <= 1.1 * q_old)
+                  and (cur_gap.gap - best.heldout_gap >= settings.min_gap_drop
+                       or cur_gap.excess_rms_N - best.heldout.excess_rms_N
+                       >= settings.min_excess_drop * cur_gap.noise_rms_N))
         if not enough:
             stop = (f"no candidate helps enough (best {best.name}: held-out gap "
                     f"{cur_gap.gap:.3f} -> {best.heldout_gap:.3f}, dBIC {best.delta_bic:.0f}, "

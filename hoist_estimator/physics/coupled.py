@@ -38,7 +38,11 @@ model (see :meth:`~hoist_estimator.physics.multibody.LinearModel.connector_tensi
 
 An external upward force on the load (a barge's support during load transfer, thesis 1.2,
 3.1.3) can be prescribed per step. Its geometric stiffness is that of the free-hanging reference:
-the load-on-barge phases are modelled with the pendulum stiffness of the hanging load.
+the load-on-barge phases are modelled with the pendulum stiffness of the hanging load. A load
+can also be landed on a fixed support (:meth:`CoupledLift.land`: a quay): a unilateral
+vertical spring-dashpot under its CoG whose force follows the state, so the winches lift the
+load off through the rope's stiffness and set it down again (the support holds the load's
+height only; horizontally it keeps the hanging load's pendulum stiffness, as above).
 
 All stepping runs in allocation-free ``@njit`` kernels (:func:`_coupled_run` for batch runs, the
 same step for the per-tick :meth:`CoupledLift.advance` of the live estimator);
@@ -67,7 +71,18 @@ from hoist_estimator.physics.lift import LiftModel, _hoist_corrected_step
 from hoist_estimator.physics.multibody import NewmarkIntegrator, _outputs
 from hoist_estimator.physics.sheave_chain import ReevingModel, _advance_prescribed
 
-__all__ = ["CoupledLift", "CoupledRun", "CoupledSample", "hook_load_rows", "quasi_static_free"]
+__all__ = ["CoupledLift", "CoupledRun", "CoupledSample", "hook_load_rows", "quasi_static_free",
+           "LANDING_STIFFNESS_N_PER_M", "LANDING_DAMPING_RATIO"]
+
+#: Stiffness of the support a landed load rests on [N/m] (:meth:`CoupledLift.land`): a quay
+#: with a timber or elastomer grillage under a 6000 t module, 6 cm under the full weight, about
+#: three times the dual lift's vertical hoist stiffness (a haul-in unloads it by 1/1.3 of what
+#: a rigid support would take). The force is explicit per coupling step (10 ms); 5e9 N/m was
+#: tried first and the load bounced (with an error in the scenario's payout since fixed; not
+#: tried again).
+LANDING_STIFFNESS_N_PER_M = 1.0e9
+#: Damping of that support, fraction of critical for the load's mass on it.
+LANDING_DAMPING_RATIO = 0.5
 
 
 def quasi_static_free(lin, f_free: object) -> np.ndarray:
@@ -159,6 +174,9 @@ class CoupledRun:
         Stuck sheaves per crane (0 for the spring element).
     free_displacement : ndarray, shape (n, n_f)
         Free coordinates [m, rad] (increments about the static equilibrium).
+    support_contact_N : ndarray, shape (n,)
+        Upward force of the fixed support on a landed load [N] (:meth:`CoupledLift.land`;
+        0 while the load hangs free). A prescribed ``support_N`` comes on top.
     """
 
     t_s: np.ndarray
@@ -171,6 +189,7 @@ class CoupledRun:
     pin_force_N: np.ndarray
     n_stuck: np.ndarray
     free_displacement: np.ndarray
+    support_contact_N: np.ndarray
 
     def motion(self, name: str) -> np.ndarray:
         """History of one free coordinate (e.g. ``"block_ps.z"``, ``"load.rx"``), shape (n,)."""
@@ -260,12 +279,39 @@ def _spring_outputs(t0, k_g, c_g, dl, dld, pay, circ_w, sens_circ, inv_falls, co
 
 
 @njit(cache=True)
+def _contact_force(contact, ct_rf, ct_rp, state, presc):  # pragma: no cover - numba
+    """Upward force of the fixed support on the landed load [N] at the current state.
+
+    contact : (6,) ``[active, k, c, carried, u0, force]`` (stiffness [N/m], damping [N s/m],
+    force carried at the landing [N], the load's height there [m]; ``force`` is written);
+    ct_rf (n_f,), ct_rp (n_p,) : rows of the load's vertical displacement at its CoG on the free
+    and prescribed coordinates. ``F = max(0, carried - k (u - u0) - c u')``: unilateral, the
+    load lifts off when the hook takes more than it weighs.
+    """
+    npr = ct_rp.size
+    u = 0.0
+    ud = 0.0
+    for j in range(ct_rf.size):
+        u += ct_rf[j] * state[0, j]
+        ud += ct_rf[j] * state[1, j]
+    for j in range(npr):
+        u += ct_rp[j] * presc[j]
+        ud += ct_rp[j] * presc[npr + j]
+    f = contact[3] - contact[1] * (u - contact[4]) - contact[2] * ud
+    if f < 0.0:
+        f = 0.0
+    contact[5] = f
+    return f
+
+
+@njit(cache=True)
 def _coupled_step(dt, presc_now, presc_next, pay_next, sup_next, mb, hk, sp, rv0, rv1, n_cr,
                   spring):  # pragma: no cover - numba
     """One coupling step t_n -> t_n + dt, allocation-free; returns False on a non-finite state.
 
     mb : multibody tuple (prop, coeffs, state, rows_p, rows_f, t0, k_m, c_m, g_mat, c_prev,
-    extrapolate, dl, dld, corr, f_work, work, f_free, e_sup); hk : hook-load tuple
+    extrapolate, dl, dld, corr, f_work, work, f_free, e_sup, contact, ct_rf, ct_rp; see
+    :func:`_contact_force`); hk : hook-load tuple
     (h0, hr_p, hr_f, hd_p, hd_f, hook); sp : per-crane reeving buffers (tension (2 n_c,),
     z_ref (n_c, 2), f_ref (n_c, 2), fall (n_c, 2), stiff (n_c, 2), wire (n_c, n_s),
     pin (n_c, n_s), nstuck (n_c,) int64, zbuf (2,), wbuf (2,), k_g, c_g, sens_circ, inv_falls,
@@ -273,11 +319,14 @@ def _coupled_step(dt, presc_now, presc_next, pay_next, sup_next, mb, hk, sp, rv0
     single crane, n_cr = 1).
     """
     (prop, coeffs, state, rows_p, rows_f, t0, k_m, c_m, g_mat, c_prev, extrapolate, dl, dld,
-     corr, f_work, work, f_free, e_sup) = mb
+     corr, f_work, work, f_free, e_sup, contact, ct_rf, ct_rp) = mb
     (tension, z_ref, f_ref, fall, stiff, wire, pin, nstuck, zbuf, wbuf, k_g, c_g, sens_circ,
      inv_falls, cos_beta, circ_w) = sp
+    sup = sup_next
+    if contact[0] > 0.0:
+        sup += _contact_force(contact, ct_rf, ct_rp, state, presc_now)
     for i in range(f_free.size):
-        f_free[i] = sup_next * e_sup[i]
+        f_free[i] = sup * e_sup[i]
     # 1. Newmark step with the hoist correction from the tensions at t_n
     _hoist_corrected_step(prop, coeffs, state, presc_now, presc_next, f_free, rows_p, rows_f,
                           tension, t0, k_m, c_m, g_mat, c_prev, extrapolate, dl, dld, corr,
@@ -316,10 +365,12 @@ def _coupled_step(dt, presc_now, presc_next, pay_next, sup_next, mb, hk, sp, rv0
 
 @njit(cache=True)
 def _record(row, mb, hk, sp, n_cr, rec_hook, rec_hoist, rec_dl, rec_wire, rec_pin, rec_stuck,
-            rec_x):  # pragma: no cover - numba
+            rec_x, rec_contact):  # pragma: no cover - numba
     """Write the current outputs into row ``row`` of the record arrays."""
     state = mb[2]
     dl = mb[11]
+    contact = mb[18]
+    rec_contact[row] = contact[5] if contact[0] > 0.0 else 0.0
     hook = hk[5]
     tension = sp[0]
     wire = sp[5]
@@ -341,7 +392,7 @@ def _record(row, mb, hk, sp, n_cr, rec_hook, rec_hoist, rec_dl, rec_wire, rec_pi
 @njit(cache=True)
 def _coupled_run(k0, k1, dt, presc, pay, sup, rec_every, mb, hk, sp, rv0, rv1, n_cr, spring,
                  rec_hook, rec_hoist, rec_dl, rec_wire, rec_pin, rec_stuck,
-                 rec_x):  # pragma: no cover - numba
+                 rec_x, rec_contact):  # pragma: no cover - numba
     """Steps k0 -> k1 of the series (presc (nt, 9), pay (nt, n_c, n_w), sup (nt,)).
 
     Step k -> k + 1 uses presc[k], presc[k + 1], pay[k + 1], sup[k + 1]; after step k + 1 the
@@ -355,7 +406,7 @@ def _coupled_run(k0, k1, dt, presc, pay, sup, rec_every, mb, hk, sp, rv0, rv1, n
             return k
         if (k + 1) % rec_every == 0:
             _record((k + 1) // rec_every, mb, hk, sp, n_cr, rec_hook, rec_hoist, rec_dl,
-                    rec_wire, rec_pin, rec_stuck, rec_x)
+                    rec_wire, rec_pin, rec_stuck, rec_x, rec_contact)
     return -1
 
 
@@ -384,8 +435,8 @@ def _coupled_interp(n, dt, presc_a, presc_b, pay_a, pay_b, sup_a, sup_b, pbuf0, 
     return -1
 
 
-for _kernel in (_hook_loads, _spring_outputs, _coupled_step, _record, _coupled_run,
-                _coupled_interp):
+for _kernel in (_hook_loads, _spring_outputs, _contact_force, _coupled_step, _record,
+                _coupled_run, _coupled_interp):
     _stamp_cache(_kernel)
 
 
@@ -475,6 +526,12 @@ class CoupledLift:
         self._f_work = np.zeros(lin.n_free)
         self._f_free = np.zeros(lin.n_free)
         self._e_sup = np.ascontiguousarray(lift.load_force_vector([0, 0, 1.0, 0, 0, 0]))
+        # landed load: [active, k, c, carried, u0, force] and its height rows (see land())
+        self._contact = np.zeros(6)
+        i_load = lin.body_names.index("load")
+        z_row = lin.joint_matrix[6 * i_load + 2]
+        self._ct_rf = np.ascontiguousarray(z_row[lin.free])
+        self._ct_rp = np.ascontiguousarray(z_row[lin.prescribed])
         # hook loads
         h0, hr, hd = hook_load_rows(lift)
         self._h0 = h0
@@ -527,7 +584,7 @@ class CoupledLift:
         self._mb = (it.operator.propagator, it.operator.coeffs, it.state, it.rows_p, it.rows_f,
                     self._t0, self._km, self._cm, self._g, self._c_prev, self.extrapolate,
                     self._dl, self._dld, self._corr, self._f_work, it._work, self._f_free,
-                    self._e_sup)
+                    self._e_sup, self._contact, self._ct_rf, self._ct_rp)
         self._hk = (self._h0, self._hr_p, self._hr_f, self._hd_p, self._hd_f, self._hook)
         self._sp = (self._tension, self._z_ref, self._f_ref, self._fall, self._stiff, self._wire,
                     self._pin, self._nstuck, self._zbuf, self._wbuf, self._kg, self._cg,
@@ -564,6 +621,110 @@ class CoupledLift:
         """Static hook load per crane [N], shape (n_cranes,)."""
         return self._h0.copy()
 
+    def transfer_payout_m(self) -> np.ndarray:
+        """Payout per winch [m] per crane that keeps the load in place when an upward support
+        force equal to the load's weight replaces the hooks (linear quasi-statics), shape
+        (n_cranes,).
+
+        The payout lengthens each circuit's rope: a hoist-length change ``delta = payout x
+        winches / falls`` that the lift sees as the force pair ``-k delta`` per crane. Solved so
+        that the load under each hook does not move vertically when support and payout change
+        together (a load resting on a barge or quay). With a nonlinear rope the true payout
+        differs by the rope's secant/tangent stiffness ratio; the support takes the rest.
+        """
+        lift = self.lift
+        lin = lift.linear
+        n_c = self.n_cranes
+        w_load = lift.geometry.load_mass_kg * lin.gravity_m_per_s2
+        x_s = quasi_static_free(lin, self._e_sup * w_load)
+        g = lift.hoist_force_matrix()               # (n_f, 2 n_c)
+        k = lift.hoist_group_stiffness_N_per_m      # (n_c, 2)
+        cols = []
+        for c in range(n_c):
+            dc = np.zeros(2 * n_c)
+            dc[2 * c:2 * c + 2] = -k[c]            # unit hoist-length change of crane c
+            cols.append(quasi_static_free(lin, g @ dc))
+        # vertical displacement of the load at the points under the hooks
+        i = lin.body_names.index("load")
+        t = lin.joint_matrix[6 * i:6 * i + 6][:, lin.free]
+        cog = lin.bodies[i].cog_m
+        rows = []
+        for c in range(n_c):
+            tip = lift.geometry.cranes[c].tip_m
+            r = np.array([tip[0] - cog[0], tip[1] - cog[1], 0.0])
+            rows.append(t[2] + r[1] * t[3] - r[0] * t[4])
+        rows = np.array(rows)                       # (n_c, n_f)
+        a = rows @ np.column_stack(cols)            # (n_c, n_c)
+        delta = np.linalg.solve(a, -rows @ x_s)
+        out = np.zeros(n_c)
+        for c, r in enumerate(self.reevings):
+            topo = r.topology
+            out[c] = delta[c] * topo.falls / topo.n_winches
+        return out
+
+    def land(self, carried_N: float, *, ramp_s: float = 20.0, hold_s: float = 10.0,
+             stiffness_N_per_m: float = LANDING_STIFFNESS_N_PER_M,
+             damping_ratio: float = LANDING_DAMPING_RATIO) -> None:
+        """Set the load down on a fixed support (a quay or a moored barge in calm water) that
+        then carries ``carried_N`` [N] of its weight, from the free-hanging state after
+        :meth:`reset` (vessel at rest or at the reset's displacement).
+
+        Over ``ramp_s`` [s] an upward force on the load ramps from 0 to ``carried_N`` while
+        the winches pay out ``carried_N / W x`` :meth:`transfer_payout_m` (the load stays at
+        its height, the hooks unload), then it is held ``hold_s`` [s]; the sheaves slip as
+        in a real set-down. Then the force is replaced by the support: a unilateral
+        spring-dashpot under the load's CoG, ``F = max(0, carried - k (u - u0) - c u')`` with
+        u the load's height and u0 its height now. The winches lift the load off by hauling in
+        (the hooks take the weight through the rope's stiffness) and set it down by paying out.
+        The payouts of later runs continue from the payout reached here.
+
+        Parameters
+        ----------
+        carried_N : float
+            Support force at the landing [N], 0 to the load's weight.
+        ramp_s, hold_s : float
+            Set-down ramp and hold [s] (not recorded; time restarts at 0 afterwards).
+        stiffness_N_per_m : float
+            Support stiffness [N/m] (:data:`LANDING_STIFFNESS_N_PER_M`).
+        damping_ratio : float
+            Support damping as a fraction of critical for the load's mass on that stiffness.
+        """
+        w = self.lift.geometry.load_mass_kg * self.lift.linear.gravity_m_per_s2
+        s = float(carried_N)
+        if not (math.isfinite(s) and 0.0 <= s <= w):
+            raise ValueError(f"carried_N must be in [0, {w:.6g}] N (the load's weight), got "
+                             f"{carried_N!r}")
+        if not (stiffness_N_per_m > 0 and damping_ratio >= 0):
+            raise ValueError("the support needs stiffness > 0 and damping ratio >= 0")
+        if self._contact[0] > 0.0:
+            raise ValueError("the load is already landed; reset() first")
+        dt = self.dt_s
+        n_ramp = max(1, int(round(ramp_s / dt)))
+        n_hold = max(0, int(round(hold_s / dt)))
+        f = np.concatenate([np.arange(n_ramp + 1) / n_ramp, np.ones(n_hold)])
+        presc = np.repeat(self._integrator._presc[None].copy(), f.size, axis=0)
+        npr = self.lift.linear.n_prescribed
+        presc[:, npr:] = 0.0                   # held displacement: no rates, no accelerations
+        pay0 = self._payout.copy()
+        per_winch = self.transfer_payout_m() * (s / w)
+        pay = pay0[None] + f[:, None, None] * per_winch[None, :, None] \
+            * np.ones((1, 1, self._n_w))
+        t_keep = self._time
+        self.run(presc, pay, s * f, record_every=f.size)
+        # the support takes over the ramped force at the current height
+        u = float(self._ct_rf @ self._integrator.state[0]
+                  + self._ct_rp @ self._integrator._presc[:npr])
+        c = 2.0 * float(damping_ratio) * math.sqrt(stiffness_N_per_m
+                                                   * self.lift.geometry.load_mass_kg)
+        self._contact[:] = (1.0, float(stiffness_N_per_m), c, s, u, s)
+        self._support_N = 0.0
+        self._time = t_keep
+
+    @property
+    def landed(self) -> bool:
+        """Whether the load has a support under it (:meth:`land`; it may have lifted off)."""
+        return bool(self._contact[0] > 0.0)
+
     # ----------------------------------------------------------------------- state
     def reset(self, prescribed: object | None = None, settle_s: float = 2.0) -> None:
         """Back to the static equilibrium under gravity, t = 0.
@@ -587,6 +748,7 @@ class CoupledLift:
             self._fall[c] = self._f_ref[c]
         self._payout[:] = 0.0
         self._support_N = 0.0
+        self._contact[:] = 0.0
         self._time = 0.0
         if prescribed is not None:
             lin = self.lift.linear
@@ -686,10 +848,10 @@ class CoupledLift:
         rec = dict(hook=np.zeros((n_rec, n_c)), hoist=np.zeros((n_rec, n_c, 2)),
                    dl=np.zeros((n_rec, n_c, 2)), wire=np.zeros((n_rec, n_c, n_s)),
                    pin=np.zeros((n_rec, n_c, n_s)), stuck=np.zeros((n_rec, n_c), np.int64),
-                   x=np.zeros((n_rec, n_f)))
+                   x=np.zeros((n_rec, n_f)), contact=np.zeros(n_rec))
         self._init_outputs()
         _record(0, self._mb, self._hk, self._sp, n_c, rec["hook"], rec["hoist"], rec["dl"],
-                rec["wire"], rec["pin"], rec["stuck"], rec["x"])
+                rec["wire"], rec["pin"], rec["stuck"], rec["x"], rec["contact"])
         rv0, rv1 = self._kernels()
         k = 0
         chunk = max(1, int(chunk_steps))
@@ -698,7 +860,7 @@ class CoupledLift:
             bad = _coupled_run(k, k1, self.dt_s, pr, pay, sup, every, self._mb, self._hk,
                                self._sp, rv0, rv1, n_c, self.spring_element, rec["hook"],
                                rec["hoist"], rec["dl"], rec["wire"], rec["pin"], rec["stuck"],
-                               rec["x"])
+                               rec["x"], rec["contact"])
             if bad >= 0:
                 self._fail(self._time + bad * self.dt_s)
             k = k1
@@ -711,7 +873,7 @@ class CoupledLift:
         t = np.arange(n_rec) * every * self.dt_s
         return CoupledRun(t, self.crane_names, self.lift.linear.free_names, rec["hook"],
                           rec["hoist"], rec["dl"], rec["wire"], rec["pin"], rec["stuck"],
-                          rec["x"])
+                          rec["x"], rec["contact"])
 
     def advance(self, duration_s: float, prescribed_end: object,
                 payout_end_m: object | None = None,
@@ -800,13 +962,22 @@ class CoupledLift:
         self._init_outputs()
         tension = self._tension.copy()
         c_prev = None
-        out = dict(hook=[], hoist=[], dl=[], wire=[], pin=[], stuck=[], x=[])
+        out = dict(hook=[], hoist=[], dl=[], wire=[], pin=[], stuck=[], x=[], contact=[])
+        ct = self._contact.copy()
+
+        def contact_force(xf, vf, p):
+            if ct[0] <= 0.0:
+                return 0.0
+            u = self._ct_rf @ xf + self._ct_rp @ p[:npr]
+            ud = self._ct_rf @ vf + self._ct_rp @ p[npr:2 * npr]
+            return max(0.0, ct[3] - ct[1] * (u - ct[4]) - ct[2] * ud)
 
         def elong(xf, vf, p):
             return rp @ p[:npr] + rf @ xf, rp @ p[npr:2 * npr] + rf @ vf
 
-        def record(xf, vf, p, ten, wire, pin, stuck):
+        def record(xf, vf, p, ten, wire, pin, stuck, f_contact):
             dl, _ = elong(xf, vf, p)
+            out["contact"].append(f_contact)
             hook = self._h0 + self._hr_p @ p[:npr] + self._hr_f @ xf \
                 + self._hd_p @ p[npr:2 * npr] + self._hd_f @ vf
             out["hook"].append(hook)
@@ -819,14 +990,16 @@ class CoupledLift:
 
         wire0 = self._wire.copy()
         pin0 = self._pin.copy()
-        record(x, v, pr[0], tension, wire0, pin0, self._nstuck.copy())
+        record(x, v, pr[0], tension, wire0, pin0, self._nstuck.copy(),
+               self._contact[5] if ct[0] > 0.0 else 0.0)
         for k in range(nt - 1):
             p0, p1 = pr[k], pr[k + 1]
+            f_c = contact_force(x, v, p0)
             dl, dld = elong(x, v, p0)
             c = tension - self._t0 - self._km * dl - self._cm * dld
             c_e = c if (c_prev is None or not self.extrapolate) else 2.0 * c - c_prev
             c_prev = c
-            f1 = sup[k + 1] * self._e_sup + g_mat @ c_e \
+            f1 = (sup[k + 1] + f_c) * self._e_sup + g_mat @ c_e \
                 - (mfp @ p1[2 * npr:] + bfp @ p1[npr:2 * npr] + kfp @ p1[:npr])
             # Newmark average acceleration, displacement form
             rhs = f1 + m @ (x / (beta * dt * dt) + v / (beta * dt) + (0.5 / beta - 1.0) * a) \
@@ -862,8 +1035,8 @@ class CoupledLift:
                     wires.append(res.measuring_wire_force_N)
                     pins.append(res.pin_force_N)
                     stucks.append(res.n_stuck)
-            record(x, v, p1, tension, wires, pins, stucks)
+            record(x, v, p1, tension, wires, pins, stucks, f_c)
         t = np.arange(nt) * dt
         st = {k: np.array(v_) for k, v_ in out.items()}
         return CoupledRun(t, self.crane_names, lin.free_names, st["hook"], st["hoist"],
-                          st["dl"], st["wire"], st["pin"], st["stuck"], st["x"])
+                          st["dl"], st["wire"], st["pin"], st["stuck"], st["x"], st["contact"])

@@ -15,6 +15,20 @@ Three scenarios (thesis 1.2, 3.1.3; the lift phases of a heavy lift):
     (:class:`~hoist_estimator.physics.coupled.CoupledLift`); the payout that goes with the
     support (the wire stretch the load's weight takes) is chosen so that the load stays at its
     height quasi-statically while the support changes, as a load resting on a barge does.
+``quay_lift``
+    The load rests on a fixed support (a quay, or a barge moored in sheltered water: it does
+    not move with the waves) and the hooks carry block and rigging only
+    (:meth:`~hoist_estimator.physics.coupled.CoupledLift.land`). The winches haul in until the
+    hooks take the weight through the rope's stiffness and the load lifts off, hoist it clear,
+    hold it free hanging, then pay the same length out: the load lands and the hooks unload.
+    Unlike the prescribed support of ``full_lift``, the hook load during lift-off and set-down
+    follows the payout through the hoist system's stiffness (wire EA(eps), friction): the
+    phase where the rope's nonlinear stiffness shows in the pins. Phases
+    (:func:`quay_lift_phases`): landed ``0.055 D``, haul-in of ``1.6 x``
+    :meth:`~hoist_estimator.physics.coupled.CoupledLift.transfer_payout_m` per winch at
+    ``operation_speed_m_s`` (the 1.6 covers a rope up to 33 % softer than the linear one and
+    leaves the load ~0.1 m clear), free hanging, pay-out from ``0.64 D``. The quay carries
+    90 % of the weight at the start (:data:`QUAY_LIFT_CARRIED`).
 
 The vessel motion is JONSWAP (Hs, Tp, gamma, heading; DNV-RP-C205) through the parametric
 semi-submersible RAOs (:mod:`hoist_estimator.waves.rao`) on the coupling time grid, faded in
@@ -57,11 +71,13 @@ __all__ = [
     "LiftScenario",
     "vessel_motion",
     "full_lift_phases",
+    "quay_lift_phases",
+    "QuayLiftPhases",
     "simulate_lift",
 ]
 
 #: Scenario names of ``hoist-estimator simulate --scenario``.
-SCENARIOS = ("free_hanging", "crane_ops", "full_lift")
+SCENARIOS = ("free_hanging", "crane_ops", "full_lift", "quay_lift")
 
 _OMEGA_BAND = (0.2, 3.0)  # rad/s: wave periods 2.1-31 s (JONSWAP energy outside is negligible)
 
@@ -106,7 +122,7 @@ class LiftScenario:
 
     Attributes
     ----------
-    name : {"free_hanging", "crane_ops", "full_lift"}
+    name : {"free_hanging", "crane_ops", "full_lift", "quay_lift"}
     duration_s : float
         Length of the recording [s].
     sea : SeaState
@@ -238,44 +254,38 @@ def full_lift_phases(duration_s: float) -> _Phases:
     return _Phases(60.0 * f, 150.0 * f, duration_s - 150.0 * f, duration_s - 60.0 * f)
 
 
-def _transfer_payout(cl: CoupledLift) -> np.ndarray:
-    """Payout per winch [m] per crane that keeps the load in place when the support takes the
-    load's whole weight (linear quasi-statics; see the module docstring), shape (n_cranes,).
+@dataclass(frozen=True)
+class QuayLiftPhases:
+    """Times [s] and payout [m per winch] of ``quay_lift`` (see :func:`quay_lift_phases`)."""
 
-    The payout lengthens each circuit's rope: a hoist-length change ``delta = payout x
-    winches / falls`` that the lift sees as the force pair ``-k delta`` per crane. Solved so
-    that the load under each hook does not move vertically when support and payout change
-    together.
-    """
-    lift = cl.lift
-    lin = lift.linear
-    n_c = cl.n_cranes
-    w_load = cl.lift.geometry.load_mass_kg * lin.gravity_m_per_s2
-    x_s = quasi_static_free(lin, cl._e_sup * w_load)
-    g = lift.hoist_force_matrix()               # (n_f, 2 n_c)
-    k = lift.hoist_group_stiffness_N_per_m      # (n_c, 2)
-    cols = []
-    for c in range(n_c):
-        dc = np.zeros(2 * n_c)
-        dc[2 * c:2 * c + 2] = -k[c]            # unit hoist-length change of crane c
-        cols.append(quasi_static_free(lin, g @ dc))
-    # vertical displacement of the load at the points under the hooks
-    i = lin.body_names.index("load")
-    t = lin.joint_matrix[6 * i:6 * i + 6][:, lin.free]
-    cog = lin.bodies[i].cog_m
-    rows = []
-    for c in range(n_c):
-        tip = lift.geometry.cranes[c].tip_m
-        r = np.array([tip[0] - cog[0], tip[1] - cog[1], 0.0])
-        rows.append(t[2] + r[1] * t[3] - r[0] * t[4])
-    rows = np.array(rows)                       # (n_c, n_f)
-    a = rows @ np.column_stack(cols)            # (n_c, n_c)
-    delta = np.linalg.solve(a, -rows @ x_s)
-    out = np.zeros(n_c)
-    for c, r in enumerate(cl.reevings):
-        topo = r.topology
-        out[c] = delta[c] * topo.falls / topo.n_winches
-    return out
+    haul_start_s: float
+    haul_end_s: float
+    pay_start_s: float
+    pay_end_s: float
+    payout_m: float
+
+
+#: Haul-in of ``quay_lift`` as a multiple of the linear transfer payout (module docstring).
+QUAY_LIFT_HAUL_FACTOR = 1.6
+#: Share of the load's weight the quay carries at the start of ``quay_lift``: the crane has
+#: taken up the slack and pre-tensioned the rigging, as before a real lift-off.
+QUAY_LIFT_CARRIED = 0.9
+
+
+def quay_lift_phases(duration_s: float, transfer_payout_m: float,
+                     speed_m_s: float) -> QuayLiftPhases:
+    """Phases of ``quay_lift``: haul in from ``0.055 D`` by ``1.6 x transfer_payout_m`` per
+    winch at ``speed_m_s``, pay the same out from ``0.64 D`` (InputError if they overlap or
+    the pay-out does not end before the recording)."""
+    p = QUAY_LIFT_HAUL_FACTOR * float(transfer_payout_m)
+    t_run = p / float(speed_m_s)
+    ph = QuayLiftPhases(0.055 * duration_s, 0.055 * duration_s + t_run, 0.64 * duration_s,
+                        0.64 * duration_s + t_run, p)
+    if ph.haul_end_s >= ph.pay_start_s or ph.pay_end_s >= duration_s:
+        raise InputError(f"quay_lift: hauling in {p:.2f} m per winch at {speed_m_s:g} m/s "
+                         f"takes {t_run:.0f} s; that needs a duration of at least "
+                         f"{math.ceil(t_run / 0.36)} s, got {duration_s:g} s")
+    return ph
 
 
 def _smooth_step(t: np.ndarray, t_a: float, t_b: float) -> np.ndarray:
@@ -348,7 +358,7 @@ def simulate_lift(cfg: Config, scenario: LiftScenario,
         phases = full_lift_phases(sc.duration_s)
         gap = 0.1 * (phases.set_down_start_s - phases.transfer_end_s)
         ops = _operations(sc, phases.transfer_end_s + gap, phases.set_down_start_s - gap)
-        p0 = _transfer_payout(cl)
+        p0 = cl.transfer_payout_m()
         lift_frac = _smooth_step(t, phases.transfer_start_s, phases.transfer_end_s) \
             - _smooth_step(t, phases.set_down_start_s, phases.set_down_end_s)
         support = w_load * (1.0 - lift_frac)
@@ -363,6 +373,13 @@ def simulate_lift(cfg: Config, scenario: LiftScenario,
         f_pre = np.clip(tp / 20.0, 0.0, 1.0)
         pay_pre = (p0[None, :] * f_pre[:, None])[:, :, None] * np.ones((1, 1, n_w))
         cl.run(np.zeros((n_pre, 9)), pay_pre, w_load * f_pre, record_every=n_pre)
+    elif sc.name == "quay_lift":
+        p_land = cl.transfer_payout_m()
+        cl.land(QUAY_LIFT_CARRIED * w_load)
+        quay = quay_lift_phases(sc.duration_s, float(p_land.max()), sc.operation_speed_m_s)
+        ops = [WinchOperation(quay.haul_start_s, -quay.payout_m, sc.operation_speed_m_s),
+               WinchOperation(quay.pay_start_s, quay.payout_m, sc.operation_speed_m_s)]
+        payout += cl.payout_m[None]             # the payout the landing left
     if ops:
         p_ops, v_ops = payout_history(t, ops, n_w)
         payout += p_ops[:, None, :]
@@ -377,6 +394,9 @@ def simulate_lift(cfg: Config, scenario: LiftScenario,
     if phases is not None:
         rec.meta["phases_s"] = {"transfer": [phases.transfer_start_s, phases.transfer_end_s],
                                 "set_down": [phases.set_down_start_s, phases.set_down_end_s]}
+    if sc.name == "quay_lift":
+        rec.meta["phases_s"] = {"haul_in": [quay.haul_start_s, quay.haul_end_s],
+                                "pay_out": [quay.pay_start_s, quay.pay_end_s]}
     if ops:
         rec.meta["operations"] = [[op.t_start_s, op.payout_m, op.speed_m_s] for op in ops]
     return rec, run
@@ -393,7 +413,8 @@ def _recording(cfg: Config, sc: LiftScenario, cl: CoupledLift, run: CoupledRun, 
     eff = cfg.effects
     sd, pc = eff.sensor_dynamics, eff.pin_calibration
     share = cl.support_response()
-    sup_r = support[::every][:tr.size]
+    # a landed load's support (quay_lift): its contact force, quasi-static to ~0.1 %
+    sup_r = support[::every][:tr.size] + run.support_contact_N
     pay_r = payout[::every][:tr.size]
     for c, name in enumerate(cl.crane_names):
         crane = cfg.cranes[name]

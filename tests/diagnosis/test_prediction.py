@@ -340,3 +340,33 @@ def test_bad_recordings_give_one_line_errors(base, frictionless):
         predict_pins(base, Recording(rec.t0_ns, rec.mru, rec.pins, rec.states[:1]))
     with pytest.raises(InputError, match="settling"):
         predict_pins(base, rec, settle_s=500.0)
+
+
+# --- a bag that starts with the load landed (quay lift) ----------------------------------------
+
+
+@pytest.mark.parametrize("effects", [[], ["sheave_friction"]], ids=["frictionless", "friction"])
+def test_landed_start_is_read_from_the_pins_and_the_lift_off_predicted(base, effects):
+    """The pins start at ~18 % of the free-hanging load: the model lands the load with the
+    support the pins imply (truth: 90 % of the weight) and predicts the lift-off and set-down
+    from the payouts. Frictionless the residual is the pin noise; with friction it is the
+    noise plus the stick-slip floor of the two long winch runs. A free-hanging bag is not
+    taken for landed."""
+    cfg = replace_effects(base, effects)
+    sc = LiftScenario(name="quay_lift", duration_s=240.0, sea=SeaState(0.08, 5.0), seed=6)
+    rec, _ = simulate_lift(cfg, sc)
+    pred = predict_pins(cfg, rec, settle_s=0.0)
+    w = cfg.load.mass_t * 1000.0 * 9.81
+    assert pred.landed_support_N == pytest.approx(0.9 * w, rel=0.01 if effects else 1e-3)
+    for tr in pred.traces:
+        assert np.ptp(tr.pin_force_N) > 200.0 * NOISE_N          # 0.15 -> 0.8 MN and back
+        ratio = _rms(tr.residual_N) / NOISE_N
+        if effects:
+            assert ratio < 2.0, (tr.crane, tr.sensor_id, ratio)
+        else:
+            assert ratio == pytest.approx(1.0, abs=0.08), (tr.crane, tr.sensor_id, ratio)
+
+
+def test_free_hanging_bag_is_not_landed(with_friction):
+    _, _, pred = with_friction
+    assert pred.landed_support_N == 0.0

@@ -31,6 +31,7 @@ CASES = [
     ("stiffness", ("nonlinear_wire_stiffness",), 101, None),
     ("control_1", (), 201, None),
     ("control_2", (), 202, None),
+    ("control_quay", (), 203, "quay"),
     ("two", ("sheave_friction", "sensor_dynamics"), 301, None),
     ("sqlite", ("block_rotation",), 101, "sqlite3"),
     ("jitter", ("block_rotation",), 101, "jitter"),
@@ -54,9 +55,10 @@ def _rewrite_with_arrival_jitter(src, dst, rng, max_s=0.08):
 def _run(args):
     label, hidden, seed, variant, tmp = args
     duration = 720.0 if variant == "cut" else 360.0
-    case = draw_case(CFG, hidden, seed, duration_s=duration)
+    case = draw_case(CFG, hidden, seed, duration_s=duration,
+                     scenario="quay_lift" if variant == "quay" else None)
     rec, base = simulate_case(CFG, case)
-    if variant is not None:
+    if variant in ("sqlite3", "jitter", "cut"):
         path = f"{tmp}/{label}"
         write_recording(rec, path, storage="sqlite3" if variant == "sqlite3" else "mcap")
         if variant == "jitter":
@@ -92,7 +94,7 @@ def _named_and_shrunk(r, names):
 @pytest.mark.parametrize("label,effect", [
     ("friction", "sheave_friction"), ("calibration", "pin_calibration"),
     ("sensor", "sensor_dynamics"), ("damping", "wire_damping"), ("block", "block_rotation"),
-    ("boom", "boom_flexibility")])
+    ("boom", "boom_flexibility"), ("stiffness", "nonlinear_wire_stiffness")])
 def test_hidden_effect_is_named_and_the_gap_halves(results, label, effect):
     _named_and_shrunk(results[label], [effect])
 
@@ -100,7 +102,7 @@ def test_hidden_effect_is_named_and_the_gap_halves(results, label, effect):
 def test_fitted_parameters_are_the_hidden_ones(results):
     """The fit recovers what was hidden (not only a gap reduction)."""
     cases = {c[0]: draw_case(CFG, c[1], c[2]) for c in CASES if c[0] in (
-        "friction", "sensor", "boom", "calibration")}
+        "friction", "sensor", "boom", "calibration", "stiffness")}
     p = results["friction"]["params"]["sheave_friction"]
     assert p["mu_kin"] == pytest.approx(cases["friction"].values["sheave_friction"]["mu_kin"],
                                         rel=0.15)
@@ -113,22 +115,17 @@ def test_fitted_parameters_are_the_hidden_ones(results):
         cases["boom"].values["boom_flexibility"]["boom_wire_ea_N"], rel=0.1)
     p = results["calibration"]["params"]["pin_calibration"]
     assert p["sensor_id"] == cases["calibration"].values["pin_calibration"]["sensor_id"]
-
-
-@pytest.mark.xfail(reason="measured: not identifiable from free-hanging pins. The heave mode is "
-                          "far above the wave band, so the load follows the waves almost "
-                          "quasi-statically and the rope's stiffness barely reaches the pins "
-                          "(at the 6000 t plan < 3 % of the pin noise); at 1500-2500 t the study "
-                          "names it in 4 of 10 cases, the gap halves in 2", strict=False)
-def test_hidden_nonlinear_stiffness_is_named(results):
-    _named_and_shrunk(results["stiffness"], ["nonlinear_wire_stiffness"])
+    # (quay lift; the study's 20 cases fit EA0 within 17 %: the stick-slip of the winch runs)
+    p = results["stiffness"]["params"]["nonlinear_wire_stiffness"]
+    assert p["ea0_N"] == pytest.approx(
+        cases["stiffness"].values["nonlinear_wire_stiffness"]["ea0_N"], rel=0.2)
 
 
 def test_controls_identify_nothing(results):
-    for label in ("control_1", "control_2"):
+    """Free-hanging controls, and a quay lift (winches lifting a landed load off and setting
+    it down, the stiffness cases' scenario) whose truth is the baseline."""
+    for label in ("control_1", "control_2", "control_quay"):
         assert results[label]["identified"] == [], results[label]
-    # and the stiffness case, invisible, is no false alarm either
-    assert results["stiffness"]["identified"] in ([], ["nonlinear_wire_stiffness"])
 
 
 def test_two_hidden_effects_are_both_named(results):

@@ -17,7 +17,8 @@ import pytest
 
 from hoist_estimator.io.config import load_config, replace_effects
 from hoist_estimator.models import coupled_lift
-from hoist_estimator.physics.coupled import CoupledLift
+from hoist_estimator.physics.coupled import (LANDING_STIFFNESS_N_PER_M, CoupledLift,
+                                              quasi_static_free)
 from hoist_estimator.physics.lift import vessel_motion_series
 from hoist_estimator.physics.multibody import frequency_response
 from hoist_estimator.simulation.scenarios import SeaState, vessel_motion
@@ -306,3 +307,103 @@ def test_reset_to_a_moving_vessel_is_quasi_static():
     spring.reset(pr)
     np.testing.assert_allclose(start.hoist_force_N, spring.sample().hoist_force_N, rtol=1e-5)
     assert np.abs(start.hoist_force_N - cl.lift.hoist_static_group_tension_N).max() > 1e4
+
+
+# --- a landed load (quay lift) ----------------------------------------------------------------
+
+
+def _haul(cl, nt, speed_m_s, t_start_s=1.0):
+    """Payouts from the landing's, all winches hauling in at ``speed_m_s`` from t_start_s."""
+    t = np.arange(nt) * cl.dt_s
+    return cl.payout_m[None] - speed_m_s * np.clip(t - t_start_s, 0.0, None)[:, None, None] \
+        * np.ones((1, 1, cl.reevings[0].topology.n_winches))
+
+
+def test_landed_load_stays_put_and_lifts_off_after_the_transfer_payout():
+    """Frictionless spring element, vessel at rest: the landing is an equilibrium; hauling in,
+    the support and the hooks share the weight (force balance at every quasi-static instant)
+    and the load lifts off when the haul-in equals the payout that landed it (the
+    rope's stretch under the carried weight, F/k: linear statics reversed)."""
+    cl = coupled_lift(_cfg([]), spring_element=True)
+    w = cl.lift.geometry.load_mass_kg * G
+    carried = 0.8 * w
+    cl.land(carried)
+    assert cl.landed
+    landed_pay = cl.transfer_payout_m() * 0.8
+    h0 = cl.static_hook_load_N().sum()
+    speed = 0.01                                       # slow: quasi-static (0.1 % dynamic)
+    t_haul = float(landed_pay.max()) / speed
+    nt = int((2.0 * t_haul + 20.0) / cl.dt_s)
+    run = cl.run(np.zeros((nt, 9)), _haul(cl, nt, speed), None, record_every=10)
+    t = run.t_s
+    before = t < 1.0
+    # at rest on the support: it carries what it was given (to the few kN the 10 s hold
+    # leaves of the set-down's ringing)
+    np.testing.assert_allclose(run.support_contact_N[before], carried, rtol=1e-4)
+    np.testing.assert_allclose(run.hook_load_N[before].sum(axis=1), h0 - carried, rtol=5e-4)
+    # force balance: support + hooks = weight of load and rigging
+    np.testing.assert_allclose(run.support_contact_N + run.hook_load_N.sum(axis=1), h0,
+                               rtol=2e-3)
+    # Series springs: the landing paid out p0 = carried / F_p with the load held in place; a
+    # haul-in delta pulls F_p delta through the hoist system (compliance c_h at the load) in
+    # series with the support k: the support unloads by F_p delta / (1 + 1 / (c_h k)), so
+    # the load lifts off at delta = p0 (1 + 1 / (c_h k)).
+    e = cl._e_sup
+    c_h = float(e @ quasi_static_free(cl.lift.linear, e))
+    series = 1.0 + 1.0 / (c_h * LANDING_STIFFNESS_N_PER_M)
+    assert 1.1 < series < 2.0                           # the support is not rigid
+    off = t[np.argmax(run.support_contact_N <= 0.0)]
+    assert off > 1.0
+    assert (off - 1.0) * speed == pytest.approx(float(landed_pay.max()) * series, rel=0.02)
+    # the hook load rose linearly with the haul-in until then
+    mid = (t > 1.0 + 0.1 * t_haul) & (t < 1.0 + 0.9 * t_haul)
+    slope = np.polyfit(t[mid], run.hook_load_N[mid].sum(axis=1), 1)[0]
+    assert slope * t_haul * series == pytest.approx(carried, rel=0.02)
+    # after lift-off the hooks carry everything
+    assert run.hook_load_N[-1].sum() == pytest.approx(h0, rel=2e-3)
+
+
+def test_landed_load_kernel_equals_python_reference():
+    cfg = _cfg(["sheave_friction", "nonlinear_wire_stiffness"])
+    cl = coupled_lift(cfg)
+    cl.land(0.9 * cl.lift.geometry.load_mass_kg * G)
+    nt = 1501
+    pr, _, _ = _inputs(cl, nt)
+    pr *= 0.05                                         # harbour motion on the landed load
+    pay = _haul(cl, nt, 0.4, t_start_s=0.5)            # fast: the support unloads in 15 s
+    cl._c_prev[:] = np.nan                             # the reference starts unextrapolated
+    state = [a.copy() for a in (cl._integrator.state, cl._contact, cl._tension)]
+    snaps = [[a.copy() if isinstance(a, np.ndarray) else a for a in r.kernel_args()]
+             for r in cl.reevings]
+    fast = cl.run(pr, pay)
+    # back to the landed state for the reference
+    cl._integrator.state[...] = state[0]
+    cl._contact[:] = state[1]
+    cl._tension[:] = state[2]
+    for r, snap in zip(cl.reevings, snaps):
+        for a, s in zip(r.kernel_args(), snap):
+            if isinstance(a, np.ndarray):
+                a[...] = s
+    cl._c_prev[:] = np.nan
+    slow = cl.run_reference(pr, pay)
+    assert slow.support_contact_N[0] > 0.5 * fast.support_contact_N.max()
+    assert slow.support_contact_N.min() < 0.5 * slow.support_contact_N[0]   # it unloads
+    np.testing.assert_allclose(fast.support_contact_N, slow.support_contact_N, rtol=0,
+                               atol=1e-7 * slow.support_contact_N.max())
+    for field in ("hook_load_N", "pin_force_N"):
+        a, b = getattr(fast, field), getattr(slow, field)
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * np.abs(b - b[0]).max() + 1e-6,
+                                   err_msg=field)
+
+
+def test_land_refuses_bad_input():
+    cl = coupled_lift(_cfg([]), spring_element=True)
+    w = cl.lift.geometry.load_mass_kg * G
+    for bad in (-1.0, 1.1 * w, float("nan")):
+        with pytest.raises(ValueError, match="carried_N"):
+            cl.land(bad)
+    cl.land(0.5 * w)
+    with pytest.raises(ValueError, match="already landed"):
+        cl.land(0.5 * w)
+    cl.reset()
+    assert not cl.landed

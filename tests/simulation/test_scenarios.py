@@ -189,3 +189,47 @@ def test_pin_calibration_and_sensor_dynamics_in_the_truth():
     true = run.pin_force_N[0, 0, 0]
     assert p1.pin_force_N.mean() == pytest.approx(true, rel=1e-3)
     assert p2.pin_force_N.mean() == pytest.approx(1.05 * true + 1.0e4, rel=1e-3)
+
+
+# --- quay lift ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("effects", [[], ["sheave_friction", "nonlinear_wire_stiffness"]],
+                         ids=["linear", "friction+nonlinear"])
+def test_quay_lift_lifts_off_holds_and_lands(effects):
+    """Landed, the hooks carry the rigging and 10 % of the load; hauling in, the hook load
+    rises until the load lifts off and then carries it all; paying out lands it again. The
+    truth's static load is the weight less the support throughout (force balance)."""
+    cfg = replace_effects(load_config(), effects)
+    sc = LiftScenario(name="quay_lift", duration_s=240.0, sea=SeaState(0.08, 5.0), seed=4)
+    rec, run = simulate_lift(cfg, sc)
+    ph = rec.meta["phases_s"]
+    w_load = cfg.load.mass_t * 1000.0 * G
+    w_hang = (cfg.load.mass_t + cfg.load.rigging_mass_t) * 1000.0 * G
+    t = run.t_s
+    landed = t < ph["haul_in"][0]
+    hanging = (t > ph["haul_in"][1] + 5) & (t < ph["pay_out"][0])
+    hooks = run.hook_load_N.sum(axis=1)
+    # (landed, the boom tips' heave against the fixed quay moves the hook load: 2 % here)
+    np.testing.assert_allclose(hooks[landed], w_hang - 0.9 * w_load, rtol=0.04)
+    np.testing.assert_allclose(run.support_contact_N[landed], 0.9 * w_load, rtol=0.005)
+    np.testing.assert_allclose(hooks[hanging], w_hang, rtol=0.005)
+    assert (run.support_contact_N[hanging] == 0.0).all()
+    # landed again: the same share on average (the tips' heave against the quay moves it
+    # by +-0.5 MN at Hs 0.08 m once the waves are in full; without waves it is exact)
+    assert hooks[t > ph["pay_out"][1] + 5].mean() == pytest.approx(w_hang - 0.9 * w_load,
+                                                                  rel=0.03)
+    # the lift-off comes inside the haul-in, after most of it (the rope's stretch)
+    off = t[np.argmax(run.support_contact_N == 0.0)]
+    assert ph["haul_in"][0] + 0.5 * (ph["haul_in"][1] - ph["haul_in"][0]) < off \
+        < ph["haul_in"][1]
+    # truth: static load = weight share less the support share, and the hook load follows it
+    static = sum(tr.static_load_N for tr in rec.truth)
+    np.testing.assert_allclose(static, w_hang - run.support_contact_N, rtol=1e-9)
+    for tr in rec.truth:
+        np.testing.assert_allclose(tr.hook_load_N, tr.static_load_N, atol=0.01 * w_hang)
+
+
+def test_quay_lift_too_short_is_refused():
+    with pytest.raises(InputError, match="at least 156 s"):
+        simulate_lift(load_config(), LiftScenario(name="quay_lift", duration_s=100.0))
