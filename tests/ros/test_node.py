@@ -66,7 +66,9 @@ def _run_live(bag, env, rate, extra=None, record_s=60.0, echo=False):
                                  "40"], env=env, capture_output=True, text=True, timeout=180)
     time.sleep(1.5)
     alive = node.poll() is None
-    node_out = _stop(node)
+    # a node still working through its queue on a loaded machine may take a while to log its
+    # summary after SIGINT (a 10 s wait was once too short with 4 other busy processes)
+    node_out = _stop(node, timeout=60)
     rec_out = _stop(rec)
     extra_out = [_stop(o) for o in others]
     if echo_proc is not None:
