@@ -32,7 +32,7 @@ Scenarios:
   quay_lift     the load rests on a quay (fixed, not moving with the waves; the hooks carry
                 10 %), the winches haul in until it lifts off, hold it, pay out until it
                 lands again: the hook load follows the payout through the rope's stiffness.
-                Sheltered water only (e.g. --hs 0.1 --tp 5); needs --duration >= 156 s
+                Sheltered water only (e.g. --hs 0.1 --tp 5); needs --duration >= 159 s
 
 The same seed gives the same bag. --effects takes effect names separated by commas
 (sheave_friction, nonlinear_wire_stiffness, wire_damping, block_rotation, boom_flexibility,

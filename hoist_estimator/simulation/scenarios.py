@@ -17,7 +17,7 @@ Three scenarios (thesis 1.2, 3.1.3; the lift phases of a heavy lift):
     height quasi-statically while the support changes, as a load resting on a barge does.
 ``quay_lift``
     The load rests on a fixed support (a quay, or a barge moored in sheltered water: it does
-    not move with the waves) and the hooks carry block and rigging only
+    not move with the waves) and the hooks carry block, rigging and a tenth of the load
     (:meth:`~hoist_estimator.physics.coupled.CoupledLift.land`). The winches haul in until the
     hooks take the weight through the rope's stiffness and the load lifts off, hoist it clear,
     hold it free hanging, then pay the same length out: the load lands and the hooks unload.
@@ -278,7 +278,7 @@ def quay_lift_phases(duration_s: float, transfer_payout_m: float,
     winch at ``speed_m_s``, pay the same out from ``0.64 D`` (InputError if they overlap or
     the pay-out does not end before the recording)."""
     p = QUAY_LIFT_HAUL_FACTOR * float(transfer_payout_m)
-    t_run = p / float(speed_m_s)
+    t_run = WinchOperation(0.0, p, float(speed_m_s)).duration_s     # with its speed ramps
     ph = QuayLiftPhases(0.055 * duration_s, 0.055 * duration_s + t_run, 0.64 * duration_s,
                         0.64 * duration_s + t_run, p)
     if ph.haul_end_s >= ph.pay_start_s or ph.pay_end_s >= duration_s:
@@ -374,9 +374,9 @@ def simulate_lift(cfg: Config, scenario: LiftScenario,
         pay_pre = (p0[None, :] * f_pre[:, None])[:, :, None] * np.ones((1, 1, n_w))
         cl.run(np.zeros((n_pre, 9)), pay_pre, w_load * f_pre, record_every=n_pre)
     elif sc.name == "quay_lift":
-        p_land = cl.transfer_payout_m()
+        quay = quay_lift_phases(sc.duration_s, float(cl.transfer_payout_m().max()),
+                                sc.operation_speed_m_s)
         cl.land(QUAY_LIFT_CARRIED * w_load)
-        quay = quay_lift_phases(sc.duration_s, float(p_land.max()), sc.operation_speed_m_s)
         ops = [WinchOperation(quay.haul_start_s, -quay.payout_m, sc.operation_speed_m_s),
                WinchOperation(quay.pay_start_s, quay.payout_m, sc.operation_speed_m_s)]
         payout += cl.payout_m[None]             # the payout the landing left

@@ -231,5 +231,5 @@ def test_quay_lift_lifts_off_holds_and_lands(effects):
 
 
 def test_quay_lift_too_short_is_refused():
-    with pytest.raises(InputError, match="at least 156 s"):
+    with pytest.raises(InputError, match="at least 159 s"):
         simulate_lift(load_config(), LiftScenario(name="quay_lift", duration_s=100.0))
