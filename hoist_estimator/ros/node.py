@@ -39,6 +39,8 @@ INPUT_INVALID alarm and a diagnostic, and the estimate continues.
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
 from typing import Any
 
@@ -273,10 +275,22 @@ def run_node(args) -> int:
                                f"config {node.get_parameter('config_file').value}")
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
+        # Ctrl-C / SIGTERM only set a flag that the spin loop checks every 0.1 s: a
+        # KeyboardInterrupt thrown into whatever runs at that moment (a callback, the executor's
+        # wait set) left the node hanging after SIGINT in 2 of 7 runs of the live-replay test
+        # (killed 10 s and 60 s later, without its summary)
+        stop = threading.Event()
+
+        def _on_signal(signum, frame) -> None:
+            stop.set()
+
+        previous = {sig: signal.signal(sig, _on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
-            executor.spin()
-        except KeyboardInterrupt:
-            pass
+            while not stop.is_set() and context.ok():
+                executor.spin_once(timeout_sec=0.1)
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
         node.get_logger().info(f"received {shell.received} inputs, {est.late_dropped} late "
                                f"(dropped); published {shell.published} estimates")
     finally:
