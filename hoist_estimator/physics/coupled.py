@@ -662,42 +662,21 @@ class CoupledLift:
             out[c] = delta[c] * topo.falls / topo.n_winches
         return out
 
-    def land(self, carried_N: float, *, ramp_s: float = 20.0, hold_s: float = 10.0,
-             stiffness_N_per_m: float = LANDING_STIFFNESS_N_PER_M,
-             damping_ratio: float = LANDING_DAMPING_RATIO) -> None:
-        """Set the load down on a fixed support (a quay or a moored barge in calm water) that
-        then carries ``carried_N`` [N] of its weight, from the free-hanging state after
-        :meth:`reset` (vessel at rest or at the reset's displacement).
+    def set_down(self, carried_N: float, *, ramp_s: float = 20.0, hold_s: float = 10.0) -> None:
+        """Let an upward force on the load take ``carried_N`` [N] of its weight, the load kept
+        at its height, from the current state (vessel held at its current displacement).
 
-        Over ``ramp_s`` [s] an upward force on the load ramps from 0 to ``carried_N`` while
-        the winches pay out ``carried_N / W x`` :meth:`transfer_payout_m` (the load stays at
-        its height, the hooks unload), then it is held ``hold_s`` [s]; the sheaves slip as
-        in a real set-down. Then the force is replaced by the support: a unilateral
-        spring-dashpot under the load's CoG, ``F = max(0, carried - k (u - u0) - c u')`` with
-        u the load's height and u0 its height now. The winches lift the load off by hauling in
-        (the hooks take the weight through the rope's stiffness) and set it down by paying out.
-        The payouts of later runs continue from the payout reached here.
-
-        Parameters
-        ----------
-        carried_N : float
-            Support force at the landing [N], 0 to the load's weight.
-        ramp_s, hold_s : float
-            Set-down ramp and hold [s] (not recorded; time restarts at 0 afterwards).
-        stiffness_N_per_m : float
-            Support stiffness [N/m] (:data:`LANDING_STIFFNESS_N_PER_M`).
-        damping_ratio : float
-            Support damping as a fraction of critical for the load's mass on that stiffness.
+        Over ``ramp_s`` [s] the force ramps from 0 to ``carried_N`` while the winches pay out
+        ``carried_N / W x`` :meth:`transfer_payout_m` (the hooks unload, the sheaves slip as in
+        a real set-down), then everything is held ``hold_s`` [s]. Not recorded; the force stays
+        as the held support (``support_N`` of later runs), the payouts continue from the
+        payout reached, and the time runs on by ``ramp_s + hold_s``.
         """
         w = self.lift.geometry.load_mass_kg * self.lift.linear.gravity_m_per_s2
         s = float(carried_N)
         if not (math.isfinite(s) and 0.0 <= s <= w):
             raise ValueError(f"carried_N must be in [0, {w:.6g}] N (the load's weight), got "
                              f"{carried_N!r}")
-        if not (stiffness_N_per_m > 0 and damping_ratio >= 0):
-            raise ValueError("the support needs stiffness > 0 and damping ratio >= 0")
-        if self._contact[0] > 0.0:
-            raise ValueError("the load is already landed; reset() first")
         dt = self.dt_s
         n_ramp = max(1, int(round(ramp_s / dt)))
         n_hold = max(0, int(round(hold_s / dt)))
@@ -705,13 +684,46 @@ class CoupledLift:
         presc = np.repeat(self._integrator._presc[None].copy(), f.size, axis=0)
         npr = self.lift.linear.n_prescribed
         presc[:, npr:] = 0.0                   # held displacement: no rates, no accelerations
-        pay0 = self._payout.copy()
         per_winch = self.transfer_payout_m() * (s / w)
-        pay = pay0[None] + f[:, None, None] * per_winch[None, :, None] \
+        pay = self._payout[None] + f[:, None, None] * per_winch[None, :, None] \
             * np.ones((1, 1, self._n_w))
-        t_keep = self._time
         self.run(presc, pay, s * f, record_every=f.size)
+
+    def land(self, carried_N: float, *, ramp_s: float = 20.0, hold_s: float = 10.0,
+             stiffness_N_per_m: float = LANDING_STIFFNESS_N_PER_M,
+             damping_ratio: float = LANDING_DAMPING_RATIO) -> None:
+        """Set the load down on a fixed support (a quay or a moored barge in calm water) that
+        then carries ``carried_N`` [N] of its weight, from the free-hanging state after
+        :meth:`reset` (vessel at rest or at the reset's displacement).
+
+        :meth:`set_down` first (the ramped force, the payout that keeps the load at its
+        height, the hold); then the force is replaced by the support: a unilateral
+        spring-dashpot under the load's CoG, ``F = max(0, carried - k (u - u0) - c u')`` with
+        u the load's height and u0 its height now. The winches lift the load off by hauling in
+        (the hooks take the weight through the rope's stiffness) and set it down by paying out.
+        The payouts of later runs continue from the payout reached here; the time restarts
+        where it was.
+
+        Parameters
+        ----------
+        carried_N : float
+            Support force at the landing [N], 0 to the load's weight.
+        ramp_s, hold_s : float
+            Set-down ramp and hold [s] (:meth:`set_down`; not recorded).
+        stiffness_N_per_m : float
+            Support stiffness [N/m] (:data:`LANDING_STIFFNESS_N_PER_M`).
+        damping_ratio : float
+            Support damping as a fraction of critical for the load's mass on that stiffness.
+        """
+        if not (stiffness_N_per_m > 0 and damping_ratio >= 0):
+            raise ValueError("the support needs stiffness > 0 and damping ratio >= 0")
+        if self._contact[0] > 0.0:
+            raise ValueError("the load is already landed; reset() first")
+        t_keep = self._time
+        self.set_down(carried_N, ramp_s=ramp_s, hold_s=hold_s)
+        s = float(carried_N)
         # the support takes over the ramped force at the current height
+        npr = self.lift.linear.n_prescribed
         u = float(self._ct_rf @ self._integrator.state[0]
                   + self._ct_rp @ self._integrator._presc[:npr])
         c = 2.0 * float(damping_ratio) * math.sqrt(stiffness_N_per_m

@@ -368,11 +368,7 @@ def simulate_lift(cfg: Config, scenario: LiftScenario,
         speed -= (p0[None, :] * rate[:, None])[:, :, None]
         # pre-roll (not recorded): vessel at rest, support and payout ramped up from the free-
         # hanging equilibrium over 20 s and held 10 s, so the recording starts at rest
-        n_pre = int(round(30.0 / dt)) + 1
-        tp = np.arange(n_pre) * dt
-        f_pre = np.clip(tp / 20.0, 0.0, 1.0)
-        pay_pre = (p0[None, :] * f_pre[:, None])[:, :, None] * np.ones((1, 1, n_w))
-        cl.run(np.zeros((n_pre, 9)), pay_pre, w_load * f_pre, record_every=n_pre)
+        cl.set_down(w_load, ramp_s=20.0, hold_s=10.0)
     elif sc.name == "quay_lift":
         quay = quay_lift_phases(sc.duration_s, float(cl.transfer_payout_m().max()),
                                 sc.operation_speed_m_s)
