@@ -86,6 +86,9 @@ class Candidate:
     rerun: bool
     setter: Callable[[Config, Mapping[str, float]], Config]
     discrete: Mapping[str, tuple[int, ...]] = dataclasses.field(default_factory=dict)
+    #: Testable only in a bag whose hook load changes (a lift-off or set-down): the effect
+    #: does not reach the pins of a free-hanging load (the workflow's ``min_load_range``).
+    needs_load_change: bool = False
 
     def apply(self, cfg: Config, values: Mapping[str, float]) -> Config:
         """``cfg`` with this effect enabled and ``values`` (by :attr:`Param.name`) set."""
@@ -145,7 +148,7 @@ def _boom(cfg, v):
 CATALOGUE: dict[str, Candidate] = {c.name: c for c in (
     Candidate("sheave_friction", (Param("mu_kin", 0.10, 0.40, 0.26),), True, _friction),
     Candidate("nonlinear_wire_stiffness", (Param("ea0_N", 0.9e8, 1.6e8, 1.2e8),), True,
-              _stiffness),
+              _stiffness, needs_load_change=True),
     Candidate("block_rotation", (Param("pin_lever_arm_m", 0.8, 3.0, 1.5, log=True),
                                  Param("block_inertia_kg_m2", 0.7e6, 6e6, 2e6, log=True)),
               True, _block),

@@ -114,8 +114,9 @@ class DiagnoseSettings:
     max_evals : int
         Model runs per parameter of a fit that re-runs the model.
     min_load_range : float
-        Range of the 10 s mean pin readings, as a share of the largest, a bag needs for
-        ``nonlinear_wire_stiffness`` to be tested [-] (module docstring, step 2).
+        Range of the 10 s mean pin readings, as a share of the largest, a bag needs for the
+        candidates with ``needs_load_change`` (``nonlinear_wire_stiffness``) to be tested
+        [-] (module docstring, step 2).
     """
 
     holdout_fraction: float = 0.4
@@ -578,7 +579,7 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
         for cand in CATALOGUE.values():
             if cand.name in cur_cfg.effects.enabled:
                 continue
-            if cand.name == "nonlinear_wire_stiffness" and load_span < settings.min_load_range:
+            if cand.needs_load_change and load_span < settings.min_load_range:
                 cr = CandidateResult(cand.name, 0.0, False, note=(
                     f"not testable: the hook load varies by {100 * load_span:.0f} % of its "
                     f"largest reading (needs {100 * settings.min_load_range:.0f} %: a lift-off "
