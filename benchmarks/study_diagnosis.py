@@ -2,10 +2,13 @@
 
 For every catalogue effect, ``--seeds`` bags with it hidden (drawn from the documented ranges of
 :mod:`hoist_estimator.diagnosis.cases`), as many controls (truth = baseline) and as many bags
-with two hidden effects (``sheave_friction`` + ``sensor_dynamics``). Each bag is diagnosed from
-the config's effects less the hidden ones. Writes ``benchmarks/results/diagnosis_study.json``
-and ``.md``: the confusion matrix (hidden -> identified), per effect the share named, the share
-whose held-out gap shrank by at least 50 %, and the median shrink; run times.
+with two hidden effects (``sheave_friction`` + ``sensor_dynamics``); controls are free-hanging
+(``none``), quay lifts (``none_quay``) and lifts with winch operations (``none_ops``, scenario
+``crane_ops``); ``wire_damping_ops`` hides the damping in ``crane_ops`` bags. Each bag is
+diagnosed from the config's effects less the hidden ones. Writes
+``benchmarks/results/diagnosis_study.json`` and ``.md``: the confusion matrix (hidden ->
+identified), per effect the share named, the share whose held-out gap shrank by at least 50 %,
+and the median shrink; run times.
 
     .venv/bin/python benchmarks/study_diagnosis.py [--seeds 10] [--first-seed 1000] [--jobs 2]
 """
@@ -62,13 +65,16 @@ def main() -> int:
                     help="results file name (benchmarks/results/NAME.json and .md)")
     ap.add_argument("--groups", default=None,
                     help="comma-separated groups to run (default: all): effect names, 'none' "
-                         "(free-hanging controls), 'none_quay' (quay-lift controls), 'two' "
-                         f"({'+'.join(TWO)})")
+                         "(free-hanging controls), 'none_quay' (quay-lift controls), 'none_ops' "
+                         "(controls with winch operations, crane_ops), 'two' "
+                         f"({'+'.join(TWO)}), 'wire_damping_ops' (a hidden wire_damping in "
+                         "crane_ops bags)")
     args = ap.parse_args()
     every = {e: (e, (e,), None) for e in EFFECT_NAMES}
     every.update({"none": ("none", (), None), "none_quay": ("none_quay", (), "quay_lift"),
-                  "two": (_label(TWO), TWO, None)})
-    chosen = list(EFFECT_NAMES) + ["none", "none_quay", "two"] if args.groups is None \
+                  "none_ops": ("none_ops", (), "crane_ops"), "two": (_label(TWO), TWO, None),
+                  "wire_damping_ops": ("wire_damping_ops", ("wire_damping",), "crane_ops")})
+    chosen = list(every) if args.groups is None \
         else [g.strip() for g in args.groups.split(",") if g.strip()]
     unknown = [g for g in chosen if g not in every]
     if unknown or not chosen:
@@ -106,7 +112,8 @@ def main() -> int:
     (RESULTS / f"{args.name}.json").write_text(json.dumps(out, indent=1) + "\n")
     cols = sorted({c for v in confusion.values() for c in v})
     lines = [f"Diagnosis study: {args.seeds} cases per group, {args.duration:.0f} s dual-lift "
-             "bags (free hanging; quay lift for nonlinear_wire_stiffness and none_quay), "
+             "bags (free hanging; quay lift for nonlinear_wire_stiffness and none_quay, "
+             "winch operations for none_ops and wire_damping_ops), "
              f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}; "
              f"{machine()['cpu_model']}, {args.jobs} jobs, {wall / 60:.1f} min.", "",
              "| hidden | cases | named | named and gap -50 % | median shrink | min shrink | "

@@ -6,7 +6,9 @@ diagnosis starts from (the config's effects less the hidden ones). Drawn per cas
 
 =====================  =====================================================================
 scenario               ``free_hanging`` (the waves fade in over 30 s from rest), dual lift;
-                       for a hidden ``nonlinear_wire_stiffness`` ``quay_lift`` (see below)
+                       for a hidden ``nonlinear_wire_stiffness`` ``quay_lift`` (see below);
+                       ``crane_ops`` on request (``scenario``: hoists and lowers of 1 m at
+                       0.1 m/s every 60 s from 36 s on)
 duration               ``duration_s`` (default 360 s)
 sea state              Hs uniform 1.5-3.0 m, Tp uniform 8-12 s, gamma 3.3, heading uniform
                        120-180 deg (bow-quartering to head seas); ``quay_lift``: a sheltered
@@ -82,23 +84,25 @@ def draw_case(cfg: Config, hidden: tuple[str, ...] | list[str], seed: int, *,
               duration_s: float = 360.0, scenario: str | None = None) -> Case:
     """Draw a case with these hidden effects (``()``: a control) from the ranges above.
 
-    ``scenario`` ``"free_hanging"`` or ``"quay_lift"`` overrides the table's choice (e.g. a
-    quay-lift control)."""
-    if scenario not in (None, "free_hanging", "quay_lift"):
-        raise ValueError(f"scenario must be free_hanging or quay_lift, got {scenario!r}")
+    ``scenario`` ``"free_hanging"``, ``"quay_lift"`` or ``"crane_ops"`` overrides the table's
+    choice (e.g. a quay-lift control)."""
+    if scenario not in (None, "free_hanging", "quay_lift", "crane_ops"):
+        raise ValueError(f"scenario must be free_hanging, quay_lift or crane_ops, "
+                         f"got {scenario!r}")
     rng = np.random.default_rng(int(seed))
     hidden = tuple(hidden)
     values = {name: draw_hidden(name, rng) for name in hidden}
     load = float(cfg.load.mass_t)
-    quay = ("nonlinear_wire_stiffness" in hidden) if scenario is None \
-        else scenario == "quay_lift"
+    if scenario is None:
+        scenario = "quay_lift" if "nonlinear_wire_stiffness" in hidden else "free_hanging"
+    quay = scenario == "quay_lift"
     if quay:
         sea = SeaState(hs_m=float(rng.uniform(0.05, 0.15)), tp_s=float(rng.uniform(4.0, 6.0)),
                        gamma=3.3, heading_rad=math.radians(float(rng.uniform(120.0, 180.0))))
     else:
         sea = SeaState(hs_m=float(rng.uniform(1.5, 3.0)), tp_s=float(rng.uniform(8.0, 12.0)),
                        gamma=3.3, heading_rad=math.radians(float(rng.uniform(120.0, 180.0))))
-    sc = LiftScenario(name="quay_lift" if quay else "free_hanging", duration_s=duration_s,
+    sc = LiftScenario(name=scenario, duration_s=duration_s,
                       sea=sea, seed=int(rng.integers(2 ** 31)))
     baseline = tuple(e for e in cfg.effects.enabled if e not in hidden)
     return Case(hidden, values, baseline, load, sc, int(seed))

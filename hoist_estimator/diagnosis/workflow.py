@@ -19,9 +19,10 @@
    mode is far above the waves, the stiffness hardly reaches the pins, and its footprint is
    the chaotic part of the stick-slip (in the session-2 studies of free-hanging bags it was
    added after the right effect 3 times in 60 cases and fitted only that floor).
-3. Every candidate that fired is fitted on the fit part (bounded scalar search, Nelder-Mead
-   for two parameters, linear least squares for a pin's scale and offset), then judged on
-   the held-out part: its held-out residual against the current model's, as a BIC change
+3. Every candidate that fired is fitted on the fit part (one parameter: a 7-point grid and
+   three zooming grids around the best point, 17 model runs; Nelder-Mead for two parameters;
+   linear least squares for a pin's scale and offset), then judged on the held-out part:
+   its held-out residual against the current model's, as a BIC change
    ``n_eff ln(SSE_new / SSE_old) + k ln(n_eff)`` with ``n_eff`` the held-out residual's
    effective sample count (:func:`~hoist_estimator.diagnosis.gap.effective_samples`; the
    residual of a model that misses something is not white, and counting every sample would
@@ -47,7 +48,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-from scipy.optimize import minimize, minimize_scalar
+from scipy.optimize import minimize
 
 from hoist_estimator.diagnosis.catalogue import CATALOGUE, Candidate, Param
 from hoist_estimator.diagnosis.gap import (GapStats, effective_samples, explained_fraction, gap,
@@ -129,7 +130,7 @@ class DiagnoseSettings:
     min_excess_drop: float = 1.0
     max_effects: int = 3
     fit_window_s: float = 600.0
-    max_evals: int = 14
+    max_evals: int = 17
     min_load_range: float = 0.25
 
     def __post_init__(self) -> None:
@@ -292,6 +293,11 @@ def _sse(pred: PinPrediction) -> float:
     return s
 
 
+#: Offsets of the zoom grids of a one-parameter fit, in units of the current grid step (a third
+#: of the previous one): the coarse grid's step 0.15 (unit range) ends at 0.0083.
+_ZOOMS = ((-2 / 3, -1 / 3, 1 / 3, 2 / 3), (-2 / 3, -1 / 3, 1 / 3, 2 / 3), (-1 / 2, 1 / 2))
+
+
 def _fit_rerun(cand: Candidate, cfg: Config, runner: _Runner, t_fit: tuple[float, float],
                max_evals: int) -> tuple[dict[str, float], int]:
     """Fit a candidate that re-runs the model: minimise the fit window's SSE."""
@@ -311,16 +317,25 @@ def _fit_rerun(cand: Candidate, cfg: Config, runner: _Runner, t_fit: tuple[float
         return cache[key]
 
     if len(params) == 1:
-        # a coarse grid first (the stick-slip makes the objective rough), then a bounded
-        # search between the best grid point's neighbours
+        # a coarse grid first, then grids zooming in on the best point so far (the
+        # stick-slip makes the objective rough: a bounded Brent search between the best grid
+        # point's neighbours was led astray by it and often ended on the grid point itself,
+        # e.g. a damping factor 3.48 for a true 3.72, whose held-out gap was 0.060 against
+        # 0.028 at the truth)
+        step = 0.15
         grid = np.linspace(0.05, 0.95, 7)
-        vals = [sse_of(np.array([u])) for u in grid]
-        k = int(np.argmin(vals))
-        lo, hi = (grid[k - 1] if k > 0 else 0.0), (grid[k + 1] if k < grid.size - 1 else 1.0)
-        res = minimize_scalar(lambda u: sse_of(np.array([u])), bounds=(lo, hi),
-                              method="bounded",
-                              options={"xatol": 0.005, "maxiter": max(max_evals - 7, 3)})
-        best = np.array([res.x])
+        for u in grid:
+            sse_of(np.array([u]))
+        for offsets in _ZOOMS:
+            if len(cache) >= max_evals:
+                break
+            u_best = min(cache, key=cache.get)[0]
+            for o in offsets:
+                u = u_best + o * step
+                if 0.0 <= u <= 1.0 and len(cache) < max_evals:
+                    sse_of(np.array([u]))
+            step /= 3.0
+        best = np.array([min(cache, key=cache.get)[0]])
     else:
         x0 = np.array([_to_unit(p, p.start) for p in params])
         res = minimize(sse_of, x0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * len(params),
