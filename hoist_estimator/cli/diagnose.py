@@ -50,7 +50,9 @@ is missing], "gap_before", "gap_after" (held-out gap), "steps": [{"name", "param
 "pin", ...}], "baseline_effects", "landed_support_N" (0: the load hangs free at the start),
 "fit_part_s", "heldout_part_s", "rounds": [[{"name", "score_t", "explained", "note", "fired",
 "params", "fit_gap", "heldout_gap", "delta_bic", ...}]],
-"stop_reason", "elapsed_s", "model_runs", "report" (the report.md path, with --report)}
+"stop_reason", "floor_gap" (the held-out gap between the final model and itself with the load
+mass 1e-4 off: what the sheaves' stick-slip alone leaves), "elapsed_s", "model_runs", "report"
+(the report.md path, with --report)}
 """
 
 
@@ -186,5 +188,7 @@ def _print(result, bag: str, report) -> None:
         print(f"  {i}. {s.name}: {format_params(s.params)}; held-out gap {s.gap_before:.3f} -> "
               f"{s.gap_after:.3f}{shrink(s.gap_before, s.gap_after)}")
     print(f"  stop: {result.stop_reason}")
+    print(f"  floor: {result.floor_gap:.3f} (the final model against itself with the load mass "
+          "1e-4 off)")
     if report is not None:
         print(f"  report: {report}")

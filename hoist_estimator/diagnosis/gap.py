@@ -14,6 +14,21 @@ so a model that explains everything but the noise has gap ~0 and "the gap shrank
 measures the model, not the noise. The denominator is the measured signal's own variance
 about its mean (the gap is a normalised RMS residual, dimensionless).
 
+Floor (evidence: how much of a gap no model can remove)
+-------------------------------------------------------
+Two runs of one model whose inputs differ by less than anything measures them still part
+when the sheaves stick and slip: the self-excited stick-slip next to the measuring sheaves
+has no stable phase, and which sheave slips at a grazing moment decides the later readings
+(a wire-damping factor 1e-4 off moved a free-hanging bag's held-out gap from 0.016 to 0.25).
+:func:`model_spread` is the gap's normalised RMS between two predictions of the same bag
+(the same denominator, no noise)::
+
+    spread = sqrt( sum_pins sum_t (m_a - m_b)^2 / sum_pins sum_t (y - mean(y))^2 )
+
+Model and truth that are alike in everything but the stick-slip's phase differ by about the
+spread between two such runs (each carries its own unpredictable part), so a held-out gap near
+the floor is what the stick-slip leaves, not a missing effect.
+
 Score test (the signature of a candidate)
 -----------------------------------------
 A candidate effect switched on (or moved off its nominal) changes the predicted readings by
@@ -37,8 +52,8 @@ import numpy as np
 from hoist_estimator.diagnosis.prediction import PinPrediction
 from hoist_estimator.io.config import Config
 
-__all__ = ["GapStats", "gap", "noise_variances", "score_t", "explained_fraction",
-           "effective_samples",
+__all__ = ["GapStats", "gap", "noise_variances", "model_spread", "score_t",
+           "explained_fraction", "effective_samples",
            "NEWEY_WEST_LAGS"]
 
 #: Lags of the Newey-West long-run variance [samples] (5 s at 10 Hz: longer than the hoist
@@ -100,6 +115,25 @@ def gap(cfg: Config, pred: PinPrediction) -> GapStats:
         return GapStats(float("nan"), float("nan"), float("nan"), n, float("nan"))
     return GapStats(math.sqrt(max(sse - noise, 0.0) / den), math.sqrt(sse / n),
                     math.sqrt(noise / n), n, sse)
+
+
+def model_spread(a: PinPrediction, b: PinPrediction) -> float:
+    """Normalised RMS difference of the predicted readings of ``a`` and ``b`` [-] (module
+    docstring, "Floor"): two predictions of the same bag and segment, the traces in the same
+    order on the same samples; ``y`` are the measured readings. NaN if nothing is covered."""
+    num = den = 0.0
+    for ta, tb in zip(a.traces, b.traces):
+        if (ta.crane, ta.sensor_id) != (tb.crane, tb.sensor_id) or ta.t_s.shape != tb.t_s.shape:
+            raise ValueError(f"predictions differ in pin {ta.crane}/{ta.sensor_id} or its "
+                             "samples")
+        d = np.asarray(ta.model_pin_force_N, float) - np.asarray(tb.model_pin_force_N, float)
+        y = np.asarray(ta.pin_force_N, dtype=float)
+        ok = np.isfinite(d) & np.isfinite(y)
+        if not np.any(ok):
+            continue
+        num += float(d[ok] @ d[ok])
+        den += float(np.sum((y[ok] - y[ok].mean()) ** 2))
+    return math.sqrt(num / den) if den > 0 else float("nan")
 
 
 def _lrv(u: np.ndarray, lags: int) -> float:

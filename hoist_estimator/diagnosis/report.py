@@ -39,7 +39,7 @@ from scipy import signal
 
 from hoist_estimator.diagnosis import residual_tests as rt
 from hoist_estimator.diagnosis.prediction import PinPrediction, PinTrace
-from hoist_estimator.diagnosis.workflow import DiagnosisResult
+from hoist_estimator.diagnosis.workflow import FLOOR_MASS_CHANGE, DiagnosisResult
 from hoist_estimator.errors import HoistEstimatorError, InputError
 from hoist_estimator.io.config import Config
 from hoist_estimator.io.figures import pyplot, save_figure
@@ -184,6 +184,10 @@ def _summary(result: DiagnosisResult, cfg: Config, bag: str | None) -> list[str]
         f"{result.before.settle_s:.0f} s of model settling)",
         f"- **Pins:** {pins} (noise std per the config: {noise})",
         f"- **Stop reason:** {result.stop_reason}",
+        f"- **Floor:** {_num(result.floor_gap, 3)}: the held-out gap between the final model and "
+        f"the same model with the load mass {FLOOR_MASS_CHANGE:g} off (the sheaves' stick-slip "
+        "makes such twins part); a final gap near it is what the stick-slip leaves, not a "
+        "missing effect",
         f"- **Runtime:** {result.elapsed_s:.1f} s, {result.model_runs} model runs",
         "",
     ]
@@ -314,6 +318,11 @@ def _fig_gap(result: DiagnosisResult, path: Path) -> str:
         heights = [v if math.isfinite(v) else 0.0 for v in values]
         colours = ["tab:red"] + ["tab:blue"] * (len(values) - 1)
         ax.bar(x, heights, color=colours, width=0.6)
+        if math.isfinite(result.floor_gap):
+            ax.axhline(result.floor_gap, color="0.3", ls="--", lw=1.0,
+                       label=f"floor {result.floor_gap:.3f} (final model, load mass "
+                             f"{FLOOR_MASS_CHANGE:g} off)")
+            ax.legend(loc="upper right", fontsize=8)
         for i, v in enumerate(values):
             text = _num(v, 3)
             if i > 0:
@@ -323,7 +332,7 @@ def _fig_gap(result: DiagnosisResult, path: Path) -> str:
         ax.set_xticks(x, labels, rotation=15 if len(values) > 3 else 0)
         ax.set_ylabel("held-out gap [-]")
         ax.set_ylim(0.0, 1.25 * max(max(heights), 1e-3))
-        ax.set_title("held-out gap effect by effect (normalised RMS residual beyond the noise)",
+        ax.set_title("held-out gap effect by effect\n(normalised RMS residual beyond the noise)",
                      fontsize=10)
         ax.grid(axis="y", alpha=0.3)
         fig.tight_layout()
@@ -331,7 +340,8 @@ def _fig_gap(result: DiagnosisResult, path: Path) -> str:
     finally:
         plt.close(fig)
     return ("Held-out gap of the baseline and after each added effect (change relative to "
-            "the bar before).")
+            "the bar before); dashed: the floor, how far the final model's held-out pins move "
+            "when the load mass changes by a part in 10^4.")
 
 
 def _trace_window(result: DiagnosisResult) -> tuple[float, float]:

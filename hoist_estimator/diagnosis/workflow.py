@@ -38,6 +38,11 @@
    after a pin calibration in a free-hanging bag; the load-range gate of step 2 now keeps
    that out, and the Q rule blocked a right ``sensor_dynamics`` after ``sheave_friction``
    whose remaining residual, the stick-slip floor, is coloured: 0.378 -> 0.268).
+5. Evidence on what is left: the floor (:func:`~hoist_estimator.diagnosis.gap.model_spread`),
+   the held-out spread between the final model and the same model with the load mass changed
+   by ``+-FLOOR_MASS_CHANGE`` (two more runs, not counted in ``model_runs``): how far apart two
+   runs that no measurement could tell apart end up. A final gap near it is the stick-slip's
+   unpredictability. It decides nothing.
 """
 from __future__ import annotations
 
@@ -52,7 +57,7 @@ from scipy.optimize import minimize
 
 from hoist_estimator.diagnosis.catalogue import CATALOGUE, Candidate, Param
 from hoist_estimator.diagnosis.gap import (GapStats, effective_samples, explained_fraction, gap,
-                                           noise_variances, score_t)
+                                           model_spread, noise_variances, score_t)
 from hoist_estimator.diagnosis.prediction import PinPrediction, predict_pins
 from hoist_estimator.diagnosis.residual_tests import input_cross_correlation, whiteness
 from hoist_estimator.errors import InputError
@@ -60,7 +65,8 @@ from hoist_estimator.io.config import Config, replace_effects
 from hoist_estimator.simulation.recording import Recording
 
 __all__ = ["DiagnoseSettings", "CandidateResult", "DiagnosisStep", "DiagnosisResult",
-           "diagnose", "starts_at_rest", "load_range", "PROBES"]
+           "diagnose", "starts_at_rest", "load_range", "floor_gap", "FLOOR_MASS_CHANGE",
+           "PROBES"]
 
 #: Parameter values at which a candidate's footprints are taken (module docstring, step 2);
 #: the signature is the strongest of them. Default: the catalogue's nominal. Several where
@@ -202,6 +208,7 @@ class DiagnosisResult:
     stop_reason: str
     elapsed_s: float
     model_runs: int
+    floor_gap: float
     config: Config
     before: PinPrediction
     after: PinPrediction
@@ -214,8 +221,8 @@ class DiagnosisResult:
                 "fit_part_s": [_r(self.span_s[0]), _r(self.split_s)],
                 "heldout_part_s": [_r(self.split_s), _r(self.span_s[1])],
                 "rounds": [[c.to_json() for c in r] for r in self.rounds],
-                "stop_reason": self.stop_reason, "elapsed_s": _r(self.elapsed_s),
-                "model_runs": self.model_runs}
+                "stop_reason": self.stop_reason, "floor_gap": _r(self.floor_gap),
+                "elapsed_s": _r(self.elapsed_s), "model_runs": self.model_runs}
 
 
 def _r(x: float) -> float | None:
@@ -674,12 +681,36 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
         stop = "max_effects reached"
     from hoist_estimator.diagnosis.localise import localise
     where = localise(cfg, base_full, split)
+    say(f"floor: the final model with the load mass {FLOOR_MASS_CHANGE:g} off, twice ...")
+    floor = floor_gap(cur_cfg, rec, current, split, **runner.kw)
+    say(f"floor: {floor:.3f}, the held-out gap between those twins (final gap "
+        f"{cur_gap.gap:.3f})")
     return DiagnosisResult(
         identified=[s.name for s in steps], gap_before=g0.gap, gap_after=cur_gap.gap,
         steps=steps, where=where, rounds=rounds,
         baseline_effects=list(cfg.effects.enabled), split_s=split, span_s=span,
         stop_reason=stop, elapsed_s=time.perf_counter() - t_start, model_runs=runner.runs,
-        config=cur_cfg, before=base_full, after=current)
+        floor_gap=floor, config=cur_cfg, before=base_full, after=current)
+
+
+#: Relative change of the load mass for :func:`floor_gap` [-]: 600 kg on 6000 t, far below what
+#: a lift plan knows the mass to (about 1 %).
+FLOOR_MASS_CHANGE = 1e-4
+
+
+def floor_gap(cfg: Config, rec: Recording, pred: PinPrediction, split_s: float,
+              **predict_kw) -> float:
+    """The floor of a diagnosis (module docstring, step 5) [-]: RMS over the two signs of the
+    :func:`~hoist_estimator.diagnosis.gap.model_spread` from ``split_s`` [s] on between ``pred``
+    (``predict_pins(cfg, rec, **predict_kw)``) and the prediction of ``cfg`` with the load
+    mass times ``1 +- FLOOR_MASS_CHANGE``."""
+    spreads = []
+    for sign in (1.0, -1.0):
+        load = dataclasses.replace(cfg.load,
+                                   mass_t=cfg.load.mass_t * (1.0 + sign * FLOOR_MASS_CHANGE))
+        other = predict_pins(dataclasses.replace(cfg, load=load), rec, **predict_kw)
+        spreads.append(model_spread(pred.segment(split_s, None), other.segment(split_s, None)))
+    return math.sqrt(float(np.mean(np.square(spreads))))
 
 
 def _fmt(params: dict[str, float]) -> str:

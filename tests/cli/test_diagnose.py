@@ -105,6 +105,8 @@ def test_hidden_pin_calibration_is_named_fitted_and_shrinks_the_gap(pin_bag, pin
     assert step["gap_before"] == pytest.approx(out["gap_before"])
     assert step["gap_after"] == pytest.approx(out["gap_after"])
     assert out["heldout_part_s"][0] == pytest.approx(out["fit_part_s"][1])
+    # the floor (twin runs with the load mass 1e-4 off; its physics in test_prediction.py)
+    assert out["floor_gap"] is not None and out["floor_gap"] >= 0.0, out["floor_gap"]
     # progress on stderr, each line prefixed with the elapsed seconds
     lines = proc.stderr.strip().splitlines()
     assert len(lines) >= 3 and all(re.match(r"^\[\s*\d+\.\d s\] ", ln) for ln in lines), lines
@@ -124,6 +126,7 @@ def test_report_page_references_existing_figures(pin_run):
         assert png.is_file() and png.stat().st_size > 1000, name
         assert png.read_bytes()[:8] == PNG_MAGIC, name
     assert "pin_calibration" in text and "sensor_id" in text and "offset_N" in text
+    assert "**Floor:**" in text
     assert json.loads((report / "diagnosis.json").read_text())["identified"] == out["identified"]
     # the temporary sibling folder is gone
     assert [p.name for p in report.parent.iterdir()] == [report.name]

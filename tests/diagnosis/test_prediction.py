@@ -3,7 +3,9 @@
 Physics checks: with the truth's effects in the prediction the residual is the pin noise; a
 missing ``sensor_dynamics`` leaves the first-order low-pass and delay in the residual with
 their analytic gain and phase; the sensor post-processing has the analytic step response; a
-bag round trip changes nothing; bad recordings give one-line errors.
+bag round trip changes nothing; bad recordings give one-line errors; the floor (twin runs
+whose load mass differs by 1e-4) is the linear response without friction and far larger with
+the stick-slip.
 """
 from __future__ import annotations
 
@@ -17,6 +19,7 @@ from hoist_estimator.diagnosis.prediction import (DEFAULT_SETTLE_S, _lowpass,
                                                   apply_sensor_effects, predict_pins,
                                                   vessel_path, winch_payout_path)
 from hoist_estimator.diagnosis.residual_tests import psd_bands, whiteness
+from hoist_estimator.diagnosis.workflow import FLOOR_MASS_CHANGE, floor_gap
 from hoist_estimator.errors import InputError
 from hoist_estimator.io.config import load_config, replace_effects
 from hoist_estimator.io.recording_bag import read_recording, write_recording
@@ -370,3 +373,33 @@ def test_landed_start_is_read_from_the_pins_and_the_lift_off_predicted(base, eff
 def test_free_hanging_bag_is_not_landed(with_friction):
     _, _, pred = with_friction
     assert pred.landed_support_N == 0.0
+
+
+# --- the floor: twin runs whose load mass differs by a part in 10^4 ---------------------------
+
+
+def _linear_floor(cfg, pred, split_s):
+    """The floor a linear model would have: every pin force scaled by the load's share of the
+    hanging weight times FLOOR_MASS_CHANGE (the blocks and the rigging do not change)."""
+    h = pred.segment(split_s, None)
+    mm = sum(float(np.nansum(tr.model_pin_force_N ** 2)) for tr in h.traces)
+    yy = sum(float(np.nansum((tr.pin_force_N - np.nanmean(tr.pin_force_N)) ** 2))
+             for tr in h.traces)
+    hanging_t = cfg.load.mass_t + cfg.load.rigging_mass_t + sum(
+        cfg.cranes[c].block_mass_kg / 1000.0 for c in pred.cranes)
+    return FLOOR_MASS_CHANGE * cfg.load.mass_t / hanging_t * math.sqrt(mm / yy)
+
+
+def test_floor_is_the_linear_response_without_friction_and_far_more_with_stick_slip(
+        frictionless, with_friction):
+    """Without friction the twins differ by the weight change itself (the pins scale with the
+    hanging weight, 0.906 of which is the load): the floor is that linear response within 3 %.
+    With the thesis's stick-slip the same part in 10^4 makes the twins part by more than 5x
+    that (measured 25x on this crane_ops bag): the floor is the stick-slip's."""
+    ratios = []
+    for cfg, rec, pred in (frictionless, with_friction):
+        split = pred.t_start_s + 0.5 * (pred.t_end_s - pred.t_start_s)
+        ratios.append(floor_gap(cfg, rec, pred, split, settle_s=0.0)
+                      / _linear_floor(cfg, pred, split))
+    assert ratios[0] == pytest.approx(1.0, abs=0.03), ratios
+    assert ratios[1] > 5.0, ratios
