@@ -327,8 +327,8 @@ def _fit_rerun(cand: Candidate, cfg: Config, runner: _Runner, t_fit: tuple[float
         # a coarse grid first, then grids zooming in on the best point so far (the
         # stick-slip makes the objective rough: a bounded Brent search between the best grid
         # point's neighbours was led astray by it and often ended on the grid point itself,
-        # e.g. a damping factor 3.48 for a true 3.72, whose held-out gap was 0.060 against
-        # 0.028 at the truth)
+        # e.g. a damping factor 3.48 for a true 3.72 in a crane_ops bag, whose held-out gap
+        # was 0.060 against 0.028 at the truth)
         step = 0.15
         grid = np.linspace(0.05, 0.95, 7)
         for u in grid:
