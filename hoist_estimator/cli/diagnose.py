@@ -173,6 +173,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _print(result, bag: str, report) -> None:
     from hoist_estimator.diagnosis.report import format_params
+    from hoist_estimator.diagnosis.workflow import FLOOR_MASS_CHANGE
 
     def shrink(a: float, b: float) -> str:
         if not (math.isfinite(a) and math.isfinite(b)) or a <= 0:
@@ -189,6 +190,6 @@ def _print(result, bag: str, report) -> None:
               f"{s.gap_after:.3f}{shrink(s.gap_before, s.gap_after)}")
     print(f"  stop: {result.stop_reason}")
     print(f"  floor: {result.floor_gap:.3f} (the final model against itself with the load mass "
-          "1e-4 off)")
+          f"{FLOOR_MASS_CHANGE:g} off)")
     if report is not None:
         print(f"  report: {report}")

@@ -341,7 +341,7 @@ def _fig_gap(result: DiagnosisResult, path: Path) -> str:
         plt.close(fig)
     return ("Held-out gap of the baseline and after each added effect (change relative to "
             "the bar before); dashed: the floor, how far the final model's held-out pins move "
-            "when the load mass changes by a part in 10^4.")
+            f"when the load mass changes by a factor 1 +- {FLOOR_MASS_CHANGE:g}.")
 
 
 def _trace_window(result: DiagnosisResult) -> tuple[float, float]:
