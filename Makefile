@@ -70,6 +70,10 @@ bench: setup
 	$(PY) benchmarks/study_estimator_hour.py
 	$(PY) benchmarks/bench_diagnose.py
 	$(PY) benchmarks/study_diagnosis.py
+	$(PY) benchmarks/study_oracle_gap.py --effects wire_damping --first-seeds 1000,2000,3000,4000 \
+		--twins 8 --ensemble-deltas 0,1e-2,-1e-2,3e-2,-3e-2
+	$(PY) benchmarks/study_oracle_gap.py --effects sheave_friction,block_rotation \
+		--name oracle_gap_friction_rotation
 
 clean:
 	rm -rf build .pytest_cache
