@@ -92,7 +92,7 @@ def _one(job) -> dict:
     effect, seed, twins, ens_deltas = job
     case = draw_case(CFG, (effect,), seed)
     rec, base = simulate_case(CFG, case)
-    rec = rec.without_truth()
+    rec = rec.without_truth()  # what a vessel records: no /truth topics, no draw in the metadata
     rec.meta = {}
     kw = {"settle_s": 0.0} if starts_at_rest(rec) else {}
     p = predict_pins(base, rec, **kw)
