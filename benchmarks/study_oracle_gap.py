@@ -8,16 +8,16 @@ diagnose`) of
 - the baseline (what the diagnosis starts from);
 - the *oracle*: the baseline plus the hidden effect with its **true** parameters, each
   times ``1 + delta`` for delta = +-1e-4, +-1e-3, +-1e-2 (a model that knows the truth far
-  better than any fit on a bag can: the diagnosis fits wire damping to a few per cent);
+  better than any fit on a bag can: the diagnosis fits wire damping to about 1 %);
 - the same two as *ensemble means*: the mean of ``--twins`` predictions with the load mass
   times ``1 + d``, d = +-1e-4, +-2e-4, ... (the least-squares predictor when the stick-slip's
   phase cannot be predicted: each single run carries its own unpredictable part, the mean
   only the truth's); the oracle's ensemble with the true parameters times ``1 + delta`` for
   each of ``--ensemble-deltas`` (default 0 and +-1e-2, about how well the diagnosis fits).
 
-A case whose oracle does not halve the gap cannot be halved by any diagnosis: the hidden
-effect's footprint is not larger than what the stick-slip's phase makes unpredictable (the
-floor). The tool's own result (named and held-out gap -50 %) is read from the diagnosis study's
+A case whose oracle does not halve the gap is halved by a diagnosis only by chance (a fitted
+model whose stick-slip happens to keep the truth's phase longer): the hidden effect's footprint
+is not larger than what the stick-slip's phase makes unpredictable (the floor). The tool's own result (named and held-out gap -50 %) is read from the diagnosis study's
 results (``benchmarks/results/diagnosis_study*.json``) where that case was run. Uses the truth
 values of the draw, which is what a study may do and the diagnosis never does. Writes
 ``benchmarks/results/NAME.json``, ``.md`` and ``.png`` (shrink per case: tool, oracle, ensemble
