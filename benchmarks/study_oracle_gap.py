@@ -32,7 +32,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import math
 import multiprocessing as mp
 import sys
 import time
@@ -45,7 +44,7 @@ from machine import machine  # noqa: E402
 
 from hoist_estimator.diagnosis.cases import draw_case, simulate_case  # noqa: E402
 from hoist_estimator.diagnosis.catalogue import with_effect  # noqa: E402
-from hoist_estimator.diagnosis.gap import gap, noise_variances  # noqa: E402
+from hoist_estimator.diagnosis.gap import gap  # noqa: E402
 from hoist_estimator.diagnosis.prediction import predict_pins  # noqa: E402
 from hoist_estimator.diagnosis.workflow import DiagnoseSettings, starts_at_rest  # noqa: E402
 from hoist_estimator.io.config import EFFECT_NAMES, Config, load_config  # noqa: E402
@@ -63,24 +62,19 @@ def _twin_masses(n: int) -> list[float]:
 
 
 def _ensemble_gap(cfg: Config, rec, split_s: float, kw: dict, twins: int) -> float:
-    """Held-out gap of the mean of ``twins`` predictions of ``cfg`` whose load mass differs by
-    :func:`_twin_masses` [-] (the gap's formula with the mean prediction as the model)."""
+    """Held-out gap (:func:`~hoist_estimator.diagnosis.gap.gap`) of the mean of ``twins``
+    predictions of ``cfg`` whose load mass differs by :func:`_twin_masses` [-]: the first
+    twin's prediction with its predicted readings replaced by the twins' mean."""
     preds = []
     for d in _twin_masses(twins):
         load = dataclasses.replace(cfg.load, mass_t=cfg.load.mass_t * (1.0 + d))
         preds.append(predict_pins(dataclasses.replace(cfg, load=load), rec, **kw)
                      .segment(split_s, None))
-    sse = noise = den = 0.0
-    for k, var in enumerate(noise_variances(cfg, preds[0])):
-        y = np.asarray(preds[0].traces[k].pin_force_N, dtype=float)
-        m = np.mean([np.asarray(p.traces[k].model_pin_force_N, dtype=float) for p in preds],
-                    axis=0)
-        ok = np.isfinite(y) & np.isfinite(m)
-        r = y[ok] - m[ok]
-        sse += float(r @ r)
-        noise += r.size * var
-        den += float(np.sum((y[ok] - y[ok].mean()) ** 2))
-    return math.sqrt(max(sse - noise, 0.0) / den) if den > 0 else float("nan")
+    traces = tuple(
+        dataclasses.replace(tr, model_pin_force_N=np.mean(
+            [np.asarray(p.traces[k].model_pin_force_N, dtype=float) for p in preds], axis=0))
+        for k, tr in enumerate(preds[0].traces))
+    return gap(cfg, dataclasses.replace(preds[0], traces=traces)).gap
 
 
 def _perturbed(truth: dict, delta: float) -> dict:
