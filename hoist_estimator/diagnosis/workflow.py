@@ -704,12 +704,13 @@ def floor_gap(cfg: Config, rec: Recording, pred: PinPrediction, split_s: float,
     :func:`~hoist_estimator.diagnosis.gap.model_spread` from ``split_s`` [s] on between ``pred``
     (``predict_pins(cfg, rec, **predict_kw)``) and the prediction of ``cfg`` with the load
     mass times ``1 +- FLOOR_MASS_CHANGE``."""
+    held = pred.segment(split_s, None)
     spreads = []
     for sign in (1.0, -1.0):
         load = dataclasses.replace(cfg.load,
                                    mass_t=cfg.load.mass_t * (1.0 + sign * FLOOR_MASS_CHANGE))
         other = predict_pins(dataclasses.replace(cfg, load=load), rec, **predict_kw)
-        spreads.append(model_spread(pred.segment(split_s, None), other.segment(split_s, None)))
+        spreads.append(model_spread(held, other.segment(split_s, None)))
     return math.sqrt(float(np.mean(np.square(spreads))))
 
 
