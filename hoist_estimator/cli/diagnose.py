@@ -51,8 +51,9 @@ is missing], "gap_before", "gap_after" (held-out gap), "steps": [{"name", "param
 "fit_part_s", "heldout_part_s", "rounds": [[{"name", "score_t", "explained", "note", "fired",
 "params", "fit_gap", "heldout_gap", "delta_bic", ...}]],
 "stop_reason", "floor_gap" (the held-out gap between the final model and itself with the load
-mass 1e-4 off: what the sheaves' stick-slip alone leaves), "elapsed_s", "model_runs", "report"
-(the report.md path, with --report)}
+mass 1e-4 off: what the sheaves' stick-slip alone leaves), "spectral_gap_before",
+"spectral_gap_after" (evidence: the held-out gap of the pins' PSDs, blind to the stick-slip's
+phase), "elapsed_s", "model_runs", "report" (the report.md path, with --report)}
 """
 
 
@@ -191,5 +192,8 @@ def _print(result, bag: str, report) -> None:
     print(f"  stop: {result.stop_reason}")
     print(f"  floor: {result.floor_gap:.3f} (the final model against itself with the load mass "
           f"{FLOOR_MASS_CHANGE:g} off)")
+    print(f"  spectral gap {result.spectral_gap_before:.3f} -> {result.spectral_gap_after:.3f}"
+          f"{shrink(result.spectral_gap_before, result.spectral_gap_after)} (the pins' PSDs, "
+          "blind to the phase)")
     if report is not None:
         print(f"  report: {report}")

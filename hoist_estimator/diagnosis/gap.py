@@ -29,6 +29,21 @@ Model and truth that are alike in everything but the stick-slip's phase differ b
 spread between two such runs (each carries its own unpredictable part), so a held-out gap near
 the floor is what the stick-slip leaves, not a missing effect.
 
+Spectral gap (evidence: the gap of the pins' spectra, blind to the phase)
+------------------------------------------------------------------------
+Over the pins, with S_y(f) and S_m(f) the Welch PSDs [N^2/Hz] of the measured and the
+predicted readings (each about its mean; Hann windows of ``SPECTRAL_NPERSEG`` samples, half
+overlapping; the bins f > 0 up to the pin's Nyquist frequency) and S_n = 2 sigma_pin^2 / fs
+the pin noise's one-sided PSD::
+
+    spectral_gap = sqrt( sum_pins sum_f (S_y - S_m - S_n)^2 / sum_pins sum_f S_y^2 )
+
+A model that reproduces the readings but not the phase of their unpredictable part (the
+stick-slip's) has a spectral gap near the Welch estimate's own scatter, where the gap above is
+about sqrt(2) times that part; a model whose readings are ``a`` times the truth's has a spectral
+gap of about ``|1 - a^2|`` (the pin noise small against the signal). It changes no decision
+of the diagnosis.
+
 Score test (the signature of a candidate)
 -----------------------------------------
 A candidate effect switched on (or moved off its nominal) changes the predicted readings by
@@ -48,17 +63,22 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import signal
 
 from hoist_estimator.diagnosis.prediction import PinPrediction
 from hoist_estimator.io.config import Config
 
-__all__ = ["GapStats", "gap", "noise_variances", "model_spread", "score_t",
+__all__ = ["GapStats", "gap", "noise_variances", "model_spread", "spectral_gap", "score_t",
            "explained_fraction", "effective_samples",
-           "NEWEY_WEST_LAGS"]
+           "NEWEY_WEST_LAGS", "SPECTRAL_NPERSEG"]
 
 #: Lags of the Newey-West long-run variance [samples] (5 s at 10 Hz: longer than the hoist
 #: system's modes, shorter than the wave groups).
 NEWEY_WEST_LAGS = 50
+
+#: Welch segment of :func:`spectral_gap` [samples] (25.6 s at 10 Hz: bins of 0.04 Hz, the
+#: wave band's lower edge; a 144 s held-out part gives 10 segments).
+SPECTRAL_NPERSEG = 256
 
 
 @dataclass(frozen=True)
@@ -133,6 +153,28 @@ def model_spread(a: PinPrediction, b: PinPrediction) -> float:
             continue
         num += float(d[ok] @ d[ok])
         den += float(np.sum((y[ok] - y[ok].mean()) ** 2))
+    return math.sqrt(num / den) if den > 0 else float("nan")
+
+
+def spectral_gap(cfg: Config, pred: PinPrediction, nperseg: int = SPECTRAL_NPERSEG) -> float:
+    """The spectral gap of ``pred`` (module docstring) [-]: all its traces, the segment it
+    covers; ``nperseg`` [samples] is cut to a trace's length. NaN if no trace has 8 samples."""
+    num = den = 0.0
+    for tr, var in zip(pred.traces, noise_variances(cfg, pred)):
+        y = np.asarray(tr.pin_force_N, dtype=float)
+        m = np.asarray(tr.model_pin_force_N, dtype=float)
+        ok = np.isfinite(y) & np.isfinite(m)
+        if np.count_nonzero(ok) < 8:
+            continue
+        t = np.asarray(tr.t_s, dtype=float)[ok]
+        y, m = y[ok], m[ok]
+        fs = 1.0 / float(np.median(np.diff(t)))
+        nper = int(min(nperseg, y.size))
+        f, s_y = signal.welch(y - y.mean(), fs=fs, nperseg=nper)
+        _, s_m = signal.welch(m - m.mean(), fs=fs, nperseg=nper)
+        bins = f > 0
+        num += float(np.sum((s_y[bins] - s_m[bins] - 2.0 * var / fs) ** 2))
+        den += float(np.sum(s_y[bins] ** 2))
     return math.sqrt(num / den) if den > 0 else float("nan")
 
 

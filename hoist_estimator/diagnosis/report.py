@@ -188,6 +188,11 @@ def _summary(result: DiagnosisResult, cfg: Config, bag: str | None) -> list[str]
         f"the same model with the load mass {FLOOR_MASS_CHANGE:g} off (the sheaves' stick-slip "
         "makes such twins part); a final gap near it is what the stick-slip leaves, not a "
         "missing effect",
+        f"- **Spectral gap:** {_num(result.spectral_gap_before, 3)} -> "
+        f"{_num(result.spectral_gap_after, 3)} "
+        f"({_shrink(result.spectral_gap_before, result.spectral_gap_after)}): the pins' "
+        "Welch PSDs on the held-out part, sqrt(sum (S_y - S_m - S_noise)^2 / sum S_y^2), blind "
+        "to the stick-slip's phase (evidence only)",
         f"- **Runtime:** {result.elapsed_s:.1f} s, {result.model_runs} model runs",
         "",
     ]

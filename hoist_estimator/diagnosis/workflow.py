@@ -42,7 +42,9 @@
    the held-out spread between the final model and the same model with the load mass changed
    by ``+-FLOOR_MASS_CHANGE`` (two more runs, not counted in ``model_runs``): how far apart two
    runs that no measurement could tell apart end up. A final gap near it is the stick-slip's
-   unpredictability. It decides nothing.
+   unpredictability. And the spectral gap before and after
+   (:func:`~hoist_estimator.diagnosis.gap.spectral_gap`): the held-out gap of the pins' PSDs,
+   which the stick-slip's phase does not scramble. It decides nothing either.
 """
 from __future__ import annotations
 
@@ -57,7 +59,8 @@ from scipy.optimize import minimize
 
 from hoist_estimator.diagnosis.catalogue import CATALOGUE, Candidate, Param
 from hoist_estimator.diagnosis.gap import (GapStats, effective_samples, explained_fraction, gap,
-                                           model_spread, noise_variances, score_t)
+                                           model_spread, noise_variances, score_t,
+                                           spectral_gap)
 from hoist_estimator.diagnosis.prediction import PinPrediction, predict_pins
 from hoist_estimator.diagnosis.residual_tests import input_cross_correlation, whiteness
 from hoist_estimator.errors import InputError
@@ -209,6 +212,8 @@ class DiagnosisResult:
     elapsed_s: float
     model_runs: int
     floor_gap: float
+    spectral_gap_before: float
+    spectral_gap_after: float
     config: Config
     before: PinPrediction
     after: PinPrediction
@@ -222,6 +227,8 @@ class DiagnosisResult:
                 "heldout_part_s": [_r(self.split_s), _r(self.span_s[1])],
                 "rounds": [[c.to_json() for c in r] for r in self.rounds],
                 "stop_reason": self.stop_reason, "floor_gap": _r(self.floor_gap),
+                "spectral_gap_before": _r(self.spectral_gap_before),
+                "spectral_gap_after": _r(self.spectral_gap_after),
                 "elapsed_s": _r(self.elapsed_s), "model_runs": self.model_runs}
 
 
@@ -685,12 +692,15 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
     floor = floor_gap(cur_cfg, rec, current, split, **runner.kw)
     say(f"floor: {floor:.3f}, the held-out gap between those twins (final gap "
         f"{cur_gap.gap:.3f})")
+    spec0, spec1 = spectral_gap(cfg, held(base_full)), spectral_gap(cur_cfg, held(current))
+    say(f"spectral gap (the pins' PSDs, blind to the phase) {spec0:.3f} -> {spec1:.3f}")
     return DiagnosisResult(
         identified=[s.name for s in steps], gap_before=g0.gap, gap_after=cur_gap.gap,
         steps=steps, where=where, rounds=rounds,
         baseline_effects=list(cfg.effects.enabled), split_s=split, span_s=span,
         stop_reason=stop, elapsed_s=time.perf_counter() - t_start, model_runs=runner.runs,
-        floor_gap=floor, config=cur_cfg, before=base_full, after=current)
+        floor_gap=floor, spectral_gap_before=spec0, spectral_gap_after=spec1, config=cur_cfg,
+        before=base_full, after=current)
 
 
 #: Relative change of the load mass for :func:`floor_gap` [-]: 600 kg on 6000 t, far below what

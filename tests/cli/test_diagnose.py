@@ -107,6 +107,11 @@ def test_hidden_pin_calibration_is_named_fitted_and_shrinks_the_gap(pin_bag, pin
     assert out["heldout_part_s"][0] == pytest.approx(out["fit_part_s"][1])
     # the floor (twin runs with the load mass 1e-4 off; its physics in test_prediction.py)
     assert out["floor_gap"] is not None and out["floor_gap"] >= 0.0, out["floor_gap"]
+    # the pins' spectra (the spectral gap's physics in test_gap.py): an offset is not in them
+    # and a scale of 0.988 moves one pin's PSD of four by 2.4 %, so both spectral gaps are
+    # about the Welch scatter and the stick-slip (measured 0.045 -> 0.044)
+    assert 0.0 <= out["spectral_gap_before"] < 0.1, out["spectral_gap_before"]
+    assert 0.0 <= out["spectral_gap_after"] <= out["spectral_gap_before"] + 0.01, out
     # progress on stderr, each line prefixed with the elapsed seconds
     lines = proc.stderr.strip().splitlines()
     assert len(lines) >= 3 and all(re.match(r"^\[\s*\d+\.\d s\] ", ln) for ln in lines), lines
