@@ -45,7 +45,9 @@ def _one(job):
     return {"group": label, "hidden": list(hidden), "seed": seed, "case": case.describe(),
             "scenario": case.scenario.name,
             "identified": res.identified, "gap_before": res.gap_before,
-            "gap_after": res.gap_after, "stop": res.stop_reason,
+            "gap_after": res.gap_after, "stop": res.stop_reason, "floor_gap": res.floor_gap,
+            "spectral_gap_before": res.spectral_gap_before,
+            "spectral_gap_after": res.spectral_gap_after,
             "elapsed_s": time.perf_counter() - t0, "model_runs": res.model_runs,
             "params": {s.name: s.params for s in res.steps},
             "values": {k: dict(v) for k, v in case.values.items()}}

@@ -15,6 +15,13 @@ diagnose`) of
   only the truth's); the oracle's ensemble with the true parameters times ``1 + delta`` for
   each of ``--ensemble-deltas`` (default 0 and +-1e-2, about how well the diagnosis fits).
 
+Beside each single run's gap, its *spectral gap* (:func:`~hoist_estimator.diagnosis.gap.
+spectral_gap`, the held-out gap of the pins' PSDs, blind to the stick-slip's phase), also for
+the model with the parameters the diagnosis study fitted (its ``params``): how much of the
+hidden effect a fit has found when the stick-slip's phase is set aside. An ensemble mean has
+less of the unpredictable part's power than either the truth or a single run, so it has no
+spectral gap here.
+
 A case whose oracle does not halve the gap is halved by a diagnosis only by chance (a fitted
 model whose stick-slip happens to keep the truth's phase longer): the hidden effect's footprint
 is not larger than what the stick-slip's phase makes unpredictable (the floor). The tool's own result (named and held-out gap -50 %) is read from the diagnosis study's
@@ -44,7 +51,7 @@ from machine import machine  # noqa: E402
 
 from hoist_estimator.diagnosis.cases import draw_case, simulate_case  # noqa: E402
 from hoist_estimator.diagnosis.catalogue import with_effect  # noqa: E402
-from hoist_estimator.diagnosis.gap import gap  # noqa: E402
+from hoist_estimator.diagnosis.gap import gap, spectral_gap  # noqa: E402
 from hoist_estimator.diagnosis.prediction import predict_pins  # noqa: E402
 from hoist_estimator.diagnosis.workflow import DiagnoseSettings, starts_at_rest  # noqa: E402
 from hoist_estimator.io.config import EFFECT_NAMES, Config, load_config  # noqa: E402
@@ -83,7 +90,7 @@ def _perturbed(truth: dict, delta: float) -> dict:
 
 
 def _one(job) -> dict:
-    effect, seed, twins, ens_deltas = job
+    effect, seed, twins, ens_deltas, fitted = job
     case = draw_case(CFG, (effect,), seed)
     rec, base = simulate_case(CFG, case)
     rec = rec.without_truth()  # what a vessel records: no /truth topics, no draw in the metadata
@@ -92,16 +99,22 @@ def _one(job) -> dict:
     p = predict_pins(base, rec, **kw)
     split = p.t_start_s + (1.0 - DiagnoseSettings().holdout_fraction) * (p.t_end_s - p.t_start_s)
     truth = case.values[effect]
-    oracle = {}
-    for d in DELTAS:
+    oracle, spectral = {}, {"baseline": spectral_gap(base, p.segment(split, None))}
+    for d in (0.0, *DELTAS):
         c = with_effect(base, effect, _perturbed(truth, d))
-        oracle[f"{d:+.0e}"] = gap(c, predict_pins(c, rec, **kw).segment(split, None)).gap
+        held = predict_pins(c, rec, **kw).segment(split, None)
+        if d:
+            oracle[f"{d:+.0e}"] = gap(c, held).gap
+        spectral[f"{d:+.0e}"] = spectral_gap(c, held)
+    if fitted is not None:  # the diagnosis study's final model (this effect, fitted values)
+        c = with_effect(base, effect, fitted)
+        spectral["diagnosis"] = spectral_gap(c, predict_pins(c, rec, **kw).segment(split, None))
     ens = {f"{d:+.0e}": _ensemble_gap(with_effect(base, effect, _perturbed(truth, d)), rec,
                                       split, kw, twins) for d in ens_deltas}
     return {"effect": effect, "seed": seed, "case": case.describe(), "values": dict(truth),
             "baseline": gap(base, p.segment(split, None)).gap, "oracle": oracle,
             "baseline_ensemble": _ensemble_gap(base, rec, split, kw, twins),
-            "oracle_ensemble": ens}
+            "oracle_ensemble": ens, "spectral": spectral}
 
 
 def _tool_results() -> dict[tuple[str, int], dict]:
@@ -113,6 +126,12 @@ def _tool_results() -> dict[tuple[str, int], dict]:
             if len(c["hidden"]) == 1 and c["group"] == c["hidden"][0]:
                 out[(c["group"], c["seed"])] = c
     return out
+
+
+def _fitted(case: dict | None, effect: str) -> dict | None:
+    """The parameters the diagnosis study fitted for ``effect`` in ``case``, None if it was
+    not run or did not name the effect."""
+    return None if case is None else case.get("params", {}).get(effect)
 
 
 def _shrink(before: float, after: float) -> float:
@@ -145,6 +164,11 @@ def _plot(rows: list[dict], path: Path) -> None:
         tool = [(i, r["tool_shrink"]) for i, r in enumerate(sel) if r["tool_shrink"] is not None]
         if tool:
             ax.plot(*zip(*tool), "x", color="tab:red", ms=8, label="diagnosis (study)")
+        spec = [(i, r["spectral_shrink"]["diagnosis"]) for i, r in enumerate(sel)
+                if "diagnosis" in r["spectral_shrink"]]
+        if spec:
+            ax.plot(*zip(*spec), "^", color="tab:green", ms=5, mfc="none",
+                    label="diagnosis (study), spectral gap shrink")
         ax.axhline(0.5, color="k", ls="--", lw=1)
         ax.set_ylim(min(-0.1, float(min(single.min(), ens.min())) - 0.05), 1.05)
         ax.set_xticks(x, [str(r["seed"]) for r in sel], rotation=90, fontsize=7)
@@ -194,9 +218,9 @@ def main() -> int:
     if args.seeds < 1 or args.twins < 2 or not firsts or not ens_deltas:
         ap.error("--seeds must be >= 1, --twins >= 2, --first-seeds and --ensemble-deltas not "
                  "empty")
-    jobs = [(e, f + k, args.twins, ens_deltas) for e in effects for f in firsts
-            for k in range(args.seeds)]
     tool = _tool_results()
+    jobs = [(e, f + k, args.twins, ens_deltas, _fitted(tool.get((e, f + k)), e))
+            for e in effects for f in firsts for k in range(args.seeds)]
     t0 = time.perf_counter()
     rows = []
     with mp.get_context("fork").Pool(args.jobs) as pool:
@@ -207,16 +231,23 @@ def main() -> int:
             t = tool.get((r["effect"], r["seed"]))
             r["tool_shrink"] = None if t is None else _shrink(t["gap_before"], t["gap_after"])
             r["tool_named"] = None if t is None else t["identified"] == [r["effect"]]
+            sp = r["spectral"]
+            r["spectral_shrink"] = {k: _shrink(sp["baseline"], g) for k, g in sp.items()
+                                    if k != "baseline"}
             rows.append(r)
             print(f"[{i}/{len(jobs)} {time.perf_counter() - t0:5.0f} s] {r['case']}: baseline "
                   f"{r['baseline']:.3f}, oracle "
                   + " ".join(f"{g:.3f}" for g in r["oracle"].values())
                   + f"; ensembles {r['baseline_ensemble']:.3f} -> "
-                  + " ".join(f"{g:.3f}" for g in r["oracle_ensemble"].values()), flush=True)
+                  + " ".join(f"{g:.3f}" for g in r["oracle_ensemble"].values())
+                  + f"; spectral {r['spectral']['baseline']:.3f} -> "
+                  + " ".join(f"{k} {g:.3f}" for k, g in r["spectral"].items()
+                             if k != "baseline"), flush=True)
     wall = time.perf_counter() - t0
     rows.sort(key=lambda r: (r["effect"], r["seed"]))
     single_keys = [f"{d:+.0e}" for d in DELTAS]
     ens_keys = [f"{d:+.0e}" for d in ens_deltas]
+    spectral_keys = ["+0e+00", *single_keys]
     per = {}
     for eff in effects:
         sel = [r for r in rows if r["effect"] == eff]
@@ -229,7 +260,12 @@ def main() -> int:
                                        for d in ens_keys},
             "tool_cases": len(ran),
             "tool_named_and_halved": sum(bool(r["tool_named"]) and r["tool_shrink"] >= 0.5
-                                         for r in ran)}
+                                         for r in ran),
+            "spectral_halved": {k: sum(r["spectral_shrink"].get(k, 0.0) >= 0.5 for r in sel)
+                                for k in spectral_keys},
+            "tool_named_and_spectral_halved": sum(
+                bool(r["tool_named"]) and r["spectral_shrink"].get("diagnosis", 0.0) >= 0.5
+                for r in ran)}
     out = {"machine": machine(), "first_seeds": firsts, "seeds": args.seeds,
            "twins": args.twins, "twin_mass_changes": _twin_masses(args.twins),
            "ensemble_deltas": ens_deltas, "wall_s": wall, "per_effect": per, "cases": rows}
@@ -254,17 +290,30 @@ def main() -> int:
         lines.append(f"| {eff} | {p['cases']} | {tool_s} | "
                      + " | ".join(str(p["oracle_halved"][d]) for d in single_keys) + " | "
                      + " | ".join(str(p["ensemble_oracle_halved"][d]) for d in ens_keys) + " |")
-    lines += ["", "Cases where an oracle does not halve the gap (shrinks):", "",
-              "| case | baseline gap | diagnosis | "
+    lines += ["", "Cases whose *spectral* gap (the pins' PSDs, blind to the stick-slip's phase) "
+              "halves: the diagnosis study's fitted model, and the oracle by delta:", "",
+              "| hidden | cases | diagnosis: named and spectral -50 % | "
+              + " | ".join(f"single {d}" for d in spectral_keys) + " |",
+              "|---" * (len(spectral_keys) + 3) + "|"]
+    for eff, p in per.items():
+        tool_s = (f"{p['tool_named_and_spectral_halved']}/{p['tool_cases']}"
+                  if p["tool_cases"] else "-")
+        lines.append(f"| {eff} | {p['cases']} | {tool_s} | "
+                     + " | ".join(str(p["spectral_halved"][d]) for d in spectral_keys) + " |")
+    lines += ["", "Cases where an oracle does not halve the gap (shrinks; spectral: the "
+              "diagnosis's fitted model's spectral gap shrink):", "",
+              "| case | baseline gap | diagnosis | diagnosis, spectral | "
               + " | ".join(f"single {d}" for d in single_keys) + " | "
               + " | ".join(f"ensemble {d}" for d in ens_keys) + " |",
-              "|---" * (n_col + 3) + "|"]
+              "|---" * (n_col + 4) + "|"]
     for r in rows:
         if min(r["oracle_shrink"].values()) >= 0.5 and min(r["ens_shrink"].values()) >= 0.5:
             continue
         tool_s = ("-" if r["tool_shrink"] is None else
                   f"{100 * r['tool_shrink']:.0f} %" + ("" if r["tool_named"] else " (not named)"))
-        lines.append(f"| {r['case']} | {r['baseline']:.3f} | {tool_s} | "
+        spec = r["spectral_shrink"].get("diagnosis")
+        spec_s = "-" if spec is None else f"{100 * spec:.0f} %"
+        lines.append(f"| {r['case']} | {r['baseline']:.3f} | {tool_s} | {spec_s} | "
                      + " | ".join(f"{100 * r['oracle_shrink'][d]:.0f} %" for d in single_keys)
                      + " | "
                      + " | ".join(f"{100 * r['ens_shrink'][d]:.0f} %" for d in ens_keys) + " |")
