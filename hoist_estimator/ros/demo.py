@@ -109,14 +109,22 @@ def main(argv=None) -> int:
                 next_print += args.every
         time.sleep(1.0)
     finally:
-        stop.set()
+        # The estimator node goes first, and the display's node only once the node's endpoint
+        # removals have been taken in: Fast DDS (Kilted wheels) deadlocked once when the
+        # display's participant was destroyed while it processed the exiting node's reader
+        # removal (set_listener waiting on the discovery callback, holding the GIL, so no
+        # timeout here could fire; session 6).
         node.send_signal(signal.SIGINT)
         try:
             node.wait(10)
         except subprocess.TimeoutExpired:
             node.kill()
+            node.wait()
         if player.poll() is None:
             player.kill()
+            player.wait()
+        time.sleep(0.5)
+        stop.set()
     listener.join(5)
     if not any(got.values()):
         print("demo: no estimates received from the node", file=sys.stderr)
