@@ -99,7 +99,8 @@ def _one(job) -> dict:
     p = predict_pins(base, rec, **kw)
     split = p.t_start_s + (1.0 - DiagnoseSettings().holdout_fraction) * (p.t_end_s - p.t_start_s)
     truth = case.values[effect]
-    oracle, spectral = {}, {"baseline": spectral_gap(base, p.segment(split, None))}
+    held0 = p.segment(split, None)
+    oracle, spectral = {}, {"baseline": spectral_gap(base, held0)}
     for d in (0.0, *DELTAS):
         c = with_effect(base, effect, _perturbed(truth, d))
         held = predict_pins(c, rec, **kw).segment(split, None)
@@ -112,7 +113,7 @@ def _one(job) -> dict:
     ens = {f"{d:+.0e}": _ensemble_gap(with_effect(base, effect, _perturbed(truth, d)), rec,
                                       split, kw, twins) for d in ens_deltas}
     return {"effect": effect, "seed": seed, "case": case.describe(), "values": dict(truth),
-            "baseline": gap(base, p.segment(split, None)).gap, "oracle": oracle,
+            "baseline": gap(base, held0).gap, "oracle": oracle,
             "baseline_ensemble": _ensemble_gap(base, rec, split, kw, twins),
             "oracle_ensemble": ens, "spectral": spectral}
 

@@ -166,9 +166,8 @@ def spectral_gap(cfg: Config, pred: PinPrediction, nperseg: int = SPECTRAL_NPERS
         ok = np.isfinite(y) & np.isfinite(m)
         if np.count_nonzero(ok) < 8:
             continue
-        t = np.asarray(tr.t_s, dtype=float)[ok]
         y, m = y[ok], m[ok]
-        fs = 1.0 / float(np.median(np.diff(t)))
+        fs = tr.rate_hz
         nper = int(min(nperseg, y.size))
         f, s_y = signal.welch(y - y.mean(), fs=fs, nperseg=nper)
         _, s_m = signal.welch(m - m.mean(), fs=fs, nperseg=nper)

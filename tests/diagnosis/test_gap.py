@@ -5,8 +5,7 @@ the wave band's shape) plus the pins' white noise: a model that is the truth giv
 spectral gap ~0; a model that is another realisation of the truth's process (the same
 spectrum, unrelated phases: what the stick-slip's unpredictable part is) gives a gap of
 sqrt(2) (two independent signals of one variance) and a spectral gap at the Welch scatter; a
-model
-``a`` times the truth gives a gap of ``|1 - a|`` and a spectral gap of ``|1 - a^2|``.
+model ``a`` times the truth gives a gap of ``|1 - a|`` and a spectral gap of ``|1 - a^2|``.
 """
 from __future__ import annotations
 
