@@ -16,15 +16,44 @@ Rules (limits in :class:`InputLimits`):
   value = the step back [s]); an equal stamp is a duplicate, rejected silently and counted;
 - a stamp older than the newest accepted stamp of *any* source by more than
   ``late_tolerance_s`` is accepted but flagged ``late`` (the estimator decides what to do);
+- a stamp that runs ahead of the inputs' time by more than ``max_lead_s`` is held, not
+  accepted (see "Stamps that run ahead" below);
 - a source is stale (:meth:`InputValidator.stale_sources`) when its last accepted stamp is
-  older than ``stale_timeout_s`` (``alarms.sensor_stale_timeout_s``).
+  older than ``stale_timeout_s`` (``alarms.sensor_stale_timeout_s``);
+- each source's rate (accepted samples per second of stamp time over the last
+  ``rate_window_s``) is reported against its configured rate; outside
+  ``[rate_low, rate_high]`` times the expected rate its diagnostic is WARN.
+
+Stamps that run ahead
+---------------------
+The inputs' time is the newest accepted stamp of any source, run on by the receiver's clock
+(:attr:`InputValidator.clock`, e.g. the node's ROS clock) since that sample was accepted;
+before anything was accepted it is the clock itself (nothing without a clock). A sample
+stamped more than ``max_lead_s`` ahead of it (one LoadPin stamped an hour ahead) is *held*:
+not accepted, so it advances neither the source's stamp, nor the inputs' time, nor the
+estimator's model time. It is then decided by the next samples:
+
+- an accepted sample of any source while it is still more than ``max_lead_s`` ahead
+  rejects it: INPUT_INVALID (field ``t_s``, value = the lead [s], limit = ``max_lead_s``),
+  counted in ``ahead``. A single bad stamp is rejected within one sample period of the
+  other inputs, and the next good sample of its source is accepted as usual;
+- a sample of another group (the MRU and each crane are groups: the pins and the state of
+  one crane may share one clock) that is itself ahead and within ``max_lead_s`` of it
+  confirms a jump of the inputs' time (every input resumed after a pause longer than the
+  clock saw, e.g. a bag played faster than real time, or a receiver without a clock): that
+  sample is accepted and becomes the new time; the held samples are dropped without an
+  alarm (counted in ``held``).
+
+A source whose clock runs ahead on its own is rejected for as long as it does. Without a
+clock, the very first sample has nothing to be compared with and is accepted.
 
 Time is float seconds; the validator holds only its own state (no globals).
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from hoist_estimator.estimation.records import (
@@ -104,6 +133,15 @@ class InputLimits:
     late_tolerance_s : float
         A sample older than the newest accepted stamp of any source by more than this is
         flagged late [s]; default 0.5 s (5 periods at 10 Hz; covers the 0.2 s pin latency).
+    max_lead_s : float
+        A stamp more than this ahead of the inputs' time is held and, unless another group
+        confirms it, rejected (module docstring) [s]; default 1.0 s (10 periods at 10 Hz,
+        far beyond the clock offsets of synchronised sensors and the network's reordering).
+    rate_window_s : float
+        Stamp-time window over which each source's rate is measured [s]; default 5 s.
+    rate_low, rate_high : float
+        A measured rate below ``rate_low`` or above ``rate_high`` times the expected rate
+        makes the source's diagnostic WARN [-]; default 0.8 and 1.25.
     """
 
     heave_max_m: float = 20.0
@@ -116,6 +154,10 @@ class InputLimits:
     hoist_length_max_m: float = 500.0
     winch_speed_max_m_s: float = 2.0
     late_tolerance_s: float = 0.5
+    max_lead_s: float = 1.0
+    rate_window_s: float = 5.0
+    rate_low: float = 0.8
+    rate_high: float = 1.25
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,11 +173,15 @@ class CraneInputSpec:
     rated_pin_force_N : float
         Pin force at rated load [N] (:func:`rated_pin_force_N`); the pin upper bound is
         ``InputLimits.pin_force_max_factor`` times this.
+    pin_rate_hz, state_rate_hz : float, optional
+        Expected rate of each pin and of the crane state [Hz]; None: not checked.
     """
 
     sensor_ids: tuple[int, ...]
     n_winches: int
     rated_pin_force_N: float
+    pin_rate_hz: float | None = None
+    state_rate_hz: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -159,6 +205,14 @@ class InputCheck:
         Newest accepted stamp of any source minus this stamp [s] (0 when it is the newest).
     not_provided : tuple of str
         Optional fields that are NaN (MRU accelerations), e.g. ``("heave_accel",)``.
+    held : bool
+        True when the stamp runs ahead of the inputs' time: not accepted, decided by later
+        samples (module docstring); no issue yet.
+    lead_s : float
+        How far the stamp is ahead of the inputs' time [s] (0 when not ahead).
+
+    An accepted sample may carry issues: those of held samples of other sources that it
+    rejected (their ``source`` names them).
     """
 
     accepted: bool
@@ -168,6 +222,8 @@ class InputCheck:
     late: bool = False
     lateness_s: float = 0.0
     not_provided: tuple[str, ...] = ()
+    held: bool = False
+    lead_s: float = 0.0
 
 
 @dataclass(slots=True)
@@ -182,11 +238,22 @@ class SourceCounts:
     """Samples rejected silently as duplicate stamps [-]."""
     late: int = 0
     """Accepted samples flagged late [-]."""
+    ahead: int = 0
+    """Samples rejected because their stamp ran ahead of the inputs' time (also counted in
+    ``rejected``) [-]."""
+    held: int = 0
+    """Run-ahead samples dropped without an alarm (superseded by a newer one of the same
+    source, or the first samples of a confirmed jump of the inputs' time) [-]."""
 
 
 @dataclass(slots=True)
 class _Track:
+    group: str = ""
+    expected_rate_hz: float | None = None
     last_s: float | None = None
+    first_s: float | None = None
+    held_s: float | None = None
+    recent: deque = field(default_factory=deque)
     counts: SourceCounts = field(default_factory=SourceCounts)
 
 
@@ -206,6 +273,11 @@ class InputValidator:
         Time the inputs are expected from [s]; a source never heard from has age
         ``now - start_s``. When omitted, the first sample or the first
         :meth:`stale_sources` call sets it.
+    mru_rate_hz : float, optional
+        Expected MRU rate [Hz]; None: not checked.
+    clock : callable, optional
+        The receiver's clock in the stamps' time base [s] (or None while it has none), see
+        :attr:`clock`.
     """
 
     def __init__(
@@ -214,6 +286,8 @@ class InputValidator:
         stale_timeout_s: float,
         limits: InputLimits | None = None,
         start_s: float | None = None,
+        mru_rate_hz: float | None = None,
+        clock: Callable[[], float | None] | None = None,
     ) -> None:
         if not cranes:
             raise ValueError("InputValidator needs at least one crane")
@@ -224,25 +298,31 @@ class InputValidator:
         self.limits = limits if limits is not None else InputLimits()
         self._start_s = start_s
         self._newest_s: float | None = None
+        self._newest_clock_s: float | None = None
+        self.clock = clock
+        """The receiver's clock [s, the stamps' time base], a callable returning a float or
+        None (no clock yet, e.g. simulated time before the first /clock). The inputs' time
+        runs on with it while no sample is accepted (module docstring); None: no clock."""
         self.unattributed_rejected = 0
         """Samples rejected for an unknown crane or sensor id [-]."""
-        sources = [MRU_SOURCE]
+        self._tracks: dict[Source, _Track] = {MRU_SOURCE: _Track("", mru_rate_hz)}
         for name, spec in self._cranes.items():
-            sources.append(Source("state", name))
-            sources.extend(Source("pin", name, sid) for sid in spec.sensor_ids)
-        self._tracks: dict[Source, _Track] = {s: _Track() for s in sources}
+            self._tracks[Source("state", name)] = _Track(name, spec.state_rate_hz)
+            for sid in spec.sensor_ids:
+                self._tracks[Source("pin", name, sid)] = _Track(name, spec.pin_rate_hz)
 
     # ----------------------------------------------------------------------------------------
 
     @classmethod
     def from_config(cls, cfg, limits: InputLimits | None = None, start_s: float | None = None,
-                    cranes=None):
+                    cranes=None, clock: Callable[[], float | None] | None = None):
         """Build the validator of a :class:`~hoist_estimator.io.config.Config` (for the
         cranes named in ``cranes``, default all; others count as unknown cranes).
 
         Sensor ids are ``(1, 2)`` (two pins per crane, thesis 3.1.2); the winch count follows
         the reeving arrangement; the rated pin force is
-        ``rated_pin_force_N(rated_capacity_t x 1000 x g, falls, pins.beta_rad)``.
+        ``rated_pin_force_N(rated_capacity_t x 1000 x g, falls, pins.beta_rad)``; the
+        expected rates are ``mru.rate_hz``, ``pins.rate_hz`` and ``state_rate_hz``.
         """
         from hoist_estimator.io.config import ARRANGEMENT_WINCHES
 
@@ -254,10 +334,13 @@ class InputValidator:
                 rated_pin_force_N=rated_pin_force_N(
                     c.rated_capacity_t * 1000.0 * g, c.reeving.falls, c.pins.beta_rad
                 ),
+                pin_rate_hz=c.pins.rate_hz,
+                state_rate_hz=c.state_rate_hz,
             )
             for name, c in cfg.cranes.items() if cranes is None or name in cranes
         }
-        return cls(specs, cfg.alarms.sensor_stale_timeout_s, limits, start_s)
+        return cls(specs, cfg.alarms.sensor_stale_timeout_s, limits, start_s,
+                   mru_rate_hz=cfg.mru.rate_hz, clock=clock)
 
     @property
     def sources(self) -> tuple[Source, ...]:
@@ -280,7 +363,37 @@ class InputValidator:
     def counts(self, source: Source) -> SourceCounts:
         """Counters of ``source`` (a copy)."""
         c = self._tracks[source].counts
-        return SourceCounts(c.accepted, c.rejected, c.duplicates, c.late)
+        return SourceCounts(c.accepted, c.rejected, c.duplicates, c.late, c.ahead, c.held)
+
+    @property
+    def newest_s(self) -> float | None:
+        """Newest accepted stamp of any source [s], None before the first."""
+        return self._newest_s
+
+    def input_time_s(self) -> float | None:
+        """The inputs' time now [s]: the newest accepted stamp, run on by :attr:`clock`
+        since it was accepted; before any, the clock (None without one)."""
+        clock = self._clock_now()
+        if self._newest_s is None:
+            return clock
+        if clock is None or self._newest_clock_s is None:
+            return self._newest_s
+        return self._newest_s + max(0.0, clock - self._newest_clock_s)
+
+    def held(self) -> dict[Source, float]:
+        """Run-ahead stamps held now, by source [s]."""
+        return {s: t.held_s for s, t in self._tracks.items() if t.held_s is not None}
+
+    def rate_hz(self, source: Source, now_s: float) -> float:
+        """Accepted samples of ``source`` per second of stamp time over the last
+        ``rate_window_s`` before ``now_s`` [Hz]; NaN until its first sample is that old."""
+        track = self._tracks[source]
+        span = self.limits.rate_window_s
+        if track.first_s is None or now_s - track.first_s < span - _TIME_EPS_S:
+            return math.nan
+        lo = now_s - span + _TIME_EPS_S
+        n = sum(1 for t in track.recent if lo < t <= now_s + _TIME_EPS_S)
+        return n / span
 
     @property
     def duplicates(self) -> int:
@@ -457,16 +570,27 @@ class InputValidator:
         return out
 
     def diagnostics(self, now_s: float) -> list[DiagnosticRecord]:
-        """One record per expected source: STALE when stale, else OK; counters as values."""
+        """One record per expected source: STALE when stale, WARN when its rate is outside
+        the band around the expected one, else OK; age, measured and expected rate
+        (``rate_hz``, ``expected_rate_hz``; NaN / empty when not known) and the counters as
+        values."""
         stale = dict(self.stale_sources(now_s))
+        lim = self.limits
         records = []
         for src, track in self._tracks.items():
             c = track.counts
             age = now_s - track.last_s if track.last_s is not None else math.nan
+            rate = self.rate_hz(src, now_s)
+            expected = track.expected_rate_hz
             if src in stale:
                 level = Level.STALE
                 what = "no data yet" if track.last_s is None else "no data"
                 message = f"{what} for {stale[src]:.1f} s (timeout {self._stale_timeout_s:g} s)"
+            elif (expected is not None and math.isfinite(rate)
+                  and not lim.rate_low * expected <= rate <= lim.rate_high * expected):
+                level = Level.WARN
+                message = (f"rate {rate:.1f} Hz, expected {expected:g} Hz "
+                           f"({lim.rate_low:g}-{lim.rate_high:g} x)")
             else:
                 level, message = Level.OK, "receiving"
             records.append(
@@ -476,10 +600,14 @@ class InputValidator:
                     message,
                     {
                         "age_s": f"{age:.3f}",
+                        "rate_hz": f"{rate:.2f}",
+                        "expected_rate_hz": "" if expected is None else f"{expected:g}",
                         "accepted": str(c.accepted),
                         "rejected": str(c.rejected),
                         "duplicates": str(c.duplicates),
                         "late": str(c.late),
+                        "ahead": str(c.ahead),
+                        "held": str(c.held),
                     },
                 )
             )
@@ -529,19 +657,71 @@ class InputValidator:
         if issues:
             track.counts.rejected += 1
             return InputCheck(False, src, tuple(issues), not_provided=not_provided)
+        ref = self.input_time_s()
+        lead = 0.0 if ref is None else t - ref
+        if lead > self.limits.max_lead_s + _TIME_EPS_S:
+            confirmed = any(
+                other.held_s is not None and other.group != track.group
+                and abs(other.held_s - t) <= self.limits.max_lead_s + _TIME_EPS_S
+                for other in self._tracks.values()
+            )
+            if not confirmed:
+                if track.held_s is not None:
+                    track.counts.held += 1  # superseded by this one
+                track.held_s = t
+                return InputCheck(False, src, (), held=True, lead_s=lead,
+                                  not_provided=not_provided)
+        else:
+            lead = max(lead, 0.0)
         # accepted
         if self._start_s is None:
             self._start_s = t
         lateness = 0.0 if self._newest_s is None else max(self._newest_s - t, 0.0)
         late = lateness > self.limits.late_tolerance_s
         track.last_s = t
+        if track.first_s is None:
+            track.first_s = t
+        track.recent.append(t)
+        while track.recent and t - track.recent[0] > 2.0 * self.limits.rate_window_s:
+            track.recent.popleft()
         track.counts.accepted += 1
         if late:
             track.counts.late += 1
         if self._newest_s is None or t > self._newest_s:
             self._newest_s = t
-        return InputCheck(True, src, (), late=late, lateness_s=lateness,
-                          not_provided=not_provided)
+            self._newest_clock_s = self._clock_now()
+        return InputCheck(True, src, self._decide_held(t), late=late, lateness_s=lateness,
+                          not_provided=not_provided, lead_s=lead)
+
+    def _decide_held(self, t: float) -> tuple[InputIssue, ...]:
+        """After a sample stamped ``t`` was accepted: reject the held stamps still more than
+        ``max_lead_s`` ahead of the inputs' time, drop those that are not any more."""
+        issues = []
+        ref = self.input_time_s()
+        bound = self.limits.max_lead_s
+        for src, track in self._tracks.items():
+            th = track.held_s
+            if th is None:
+                continue
+            track.held_s = None
+            lead = th - ref
+            if lead > bound + _TIME_EPS_S:
+                track.counts.rejected += 1
+                track.counts.ahead += 1
+                issues.append(InputIssue(
+                    th, src, src.crane, "t_s",
+                    f"{src} stamp {th:.3f} s is {lead:.1f} s ahead of the other inputs and "
+                    f"the clock ({ref:.3f} s; bound {bound:g} s): rejected",
+                    lead, bound))
+            else:
+                track.counts.held += 1
+        return tuple(issues)
+
+    def _clock_now(self) -> float | None:
+        if self.clock is None:
+            return None
+        now = self.clock()
+        return None if now is None or not math.isfinite(now) else float(now)
 
 
 class _Collector:

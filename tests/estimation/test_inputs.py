@@ -346,3 +346,132 @@ def test_validators_share_no_state(cfg):
     assert a.check_pin(pin(5.0)).accepted
     assert b.check_pin(pin(1.0)).accepted  # not "backwards": b has its own stamps
     assert b.last_stamp(MRU_SOURCE) is None and a.last_stamp(Source("pin", "ps", 1)) == 5.0
+
+
+# ------------------------------------------------------------------------------------------
+# Stamps that run ahead of the inputs' time (max_lead_s, default 1 s)
+# ------------------------------------------------------------------------------------------
+
+
+class Clock:
+    """A settable receiver clock (seconds in the stamps' time base)."""
+
+    def __init__(self, t=None):
+        self.t = t
+
+    def __call__(self):
+        return self.t
+
+
+def test_one_pin_stamped_an_hour_ahead_is_rejected_and_locks_nothing_out(v):
+    feed_all(v, 10.0)
+    check = v.check_pin(pin(10.05 + 3600.0))
+    # held: not accepted, no alarm yet, the inputs' time unchanged
+    assert not check.accepted and check.held and check.issues == ()
+    assert check.lead_s == pytest.approx(3600.05)
+    assert v.newest_s == 10.0 and v.last_stamp(Source("pin", "ps", 1)) == 10.0
+    # the next good sample of any source rejects it: INPUT_INVALID, value = the lead
+    check = v.check_mru(mru(10.1))
+    assert check.accepted and fields(check) == ["t_s"]
+    issue = check.issues[0]
+    assert issue.source == Source("pin", "ps", 1) and issue.crane == "ps"
+    assert issue.value == pytest.approx(3599.95) and issue.limit == 1.0
+    assert "3600.0 s ahead" in issue.message
+    # the pin's next real sample is accepted (not "going back in time")
+    assert v.check_pin(pin(10.15)).accepted
+    assert v.newest_s == pytest.approx(10.15)
+    c = v.counts(Source("pin", "ps", 1))
+    assert (c.accepted, c.rejected, c.ahead, c.held) == (2, 1, 1, 0)
+    assert v.held() == {}
+    assert v.stale_sources(10.2) == []
+
+
+def test_a_stamp_within_the_bound_is_accepted(v):
+    feed_all(v, 10.0)
+    check = v.check_pin(pin(10.95))
+    assert check.accepted and check.lead_s == pytest.approx(0.95)
+    # the bound counts from the newest accepted stamp, now 10.95
+    assert v.check_pin(pin(11.9, sid=2)).accepted
+    assert v.check_pin(pin(12.95, sid=1)).held
+
+
+def test_a_source_whose_clock_runs_ahead_is_rejected_for_as_long_as_it_does(v):
+    for k in range(30):
+        t = 10.0 + 0.1 * k
+        feed_all(v, t, skip=[("sb", 2)])
+        check = v.check_pin(pin(t + 3600.0, "sb", 2))
+        assert check.held and not check.accepted
+    c = v.counts(Source("pin", "sb", 2))
+    assert c.accepted == 0 and c.ahead == 29 and c.rejected == 29  # the last is still held
+    assert v.newest_s == pytest.approx(12.9)
+    assert Source("pin", "sb", 2) in dict(v.stale_sources(12.9))
+
+
+def test_pins_of_one_crane_do_not_confirm_each_other(v):
+    feed_all(v, 10.0)
+    assert v.check_pin(pin(3610.0, "ps", 1)).held
+    assert v.check_pin(pin(3610.0, "ps", 2)).held
+    assert v.check_crane_state(state(3610.0, "ps")).held
+    check = v.check_mru(mru(10.1))
+    assert check.accepted and len(check.issues) == 3 and v.newest_s == pytest.approx(10.1)
+
+
+def test_every_input_resuming_after_a_pause_is_accepted(cfg):
+    # without a clock: the first resumed sample is held until another group confirms it
+    v = InputValidator.from_config(cfg, start_s=0.0)
+    feed_all(v, 10.0)
+    assert v.check_mru(mru(25.0)).held
+    assert v.check_mru(mru(25.1)).held  # same source: supersedes, confirms nothing
+    check = v.check_crane_state(state(25.05, "ps"))
+    assert check.accepted and check.issues == ()
+    assert v.check_mru(mru(25.2)).accepted and v.check_pin(pin(25.06)).accepted
+    assert v.counts(MRU_SOURCE).held == 2 and v.counts(MRU_SOURCE).ahead == 0
+    # with a clock that saw the pause, the first resumed sample is accepted at once
+    clock = Clock(100.0)
+    v = InputValidator.from_config(cfg, start_s=0.0, clock=clock)
+    feed_all(v, 10.0)
+    clock.t = 115.0
+    assert v.input_time_s() == pytest.approx(25.0)
+    assert v.check_mru(mru(25.5)).accepted
+    assert v.counts(MRU_SOURCE).held == 0
+
+
+def test_the_clock_judges_the_first_sample(cfg):
+    clock = Clock(50.0)
+    v = InputValidator.from_config(cfg, start_s=50.0, clock=clock)
+    assert v.input_time_s() == 50.0
+    assert v.check_pin(pin(3650.0)).held
+    check = v.check_mru(mru(50.01))
+    assert check.accepted and fields(check) == ["t_s"]
+    assert v.check_pin(pin(50.02)).accepted
+    # a clock that has no time yet (simulated time before /clock) is no reference
+    v = InputValidator.from_config(cfg, clock=Clock(None))
+    assert v.input_time_s() is None and v.check_pin(pin(3650.0)).accepted
+
+
+def test_max_lead_is_a_limit(cfg):
+    v = InputValidator.from_config(cfg, InputLimits(max_lead_s=5.0), start_s=0.0)
+    feed_all(v, 10.0)
+    assert v.check_pin(pin(14.9)).accepted
+    assert v.check_pin(pin(20.0, sid=2)).held
+
+
+# ------------------------------------------------------------------------------------------
+# Rates against the configured ones
+# ------------------------------------------------------------------------------------------
+
+
+def test_diagnostics_report_each_rate_against_the_expected_one(v):
+    for k in range(61):  # 6 s; everything at 10 Hz but ps/pin2 at 5 Hz
+        t = 0.1 * k
+        feed_all(v, t, skip=[("ps", 2)] if k % 2 else [])
+    recs = {r.name: r for r in v.diagnostics(6.0)}
+    mru_rec, slow = recs["hoist_estimator/input/mru"], recs["hoist_estimator/input/ps/pin2"]
+    assert mru_rec.level == Level.OK and mru_rec.values["rate_hz"] == "10.00"
+    assert mru_rec.values["expected_rate_hz"] == "10"
+    assert slow.level == Level.WARN and slow.values["rate_hz"] == "5.00"
+    assert slow.message == "rate 5.0 Hz, expected 10 Hz (0.8-1.25 x)"
+    assert v.rate_hz(Source("pin", "sb", 1), 6.0) == pytest.approx(10.0)
+    # not measured before a full window
+    assert math.isnan(v.rate_hz(MRU_SOURCE, 4.9))
+    assert v.diagnostics(4.9)[0].values["rate_hz"] == "nan"
