@@ -305,6 +305,8 @@ class InputValidator:
         runs on with it while no sample is accepted (module docstring); None: no clock."""
         self.unattributed_rejected = 0
         """Samples rejected for an unknown crane or sensor id [-]."""
+        self.accepted_total = 0
+        """Samples accepted, all sources [-]."""
         self._tracks: dict[Source, _Track] = {MRU_SOURCE: _Track("", mru_rate_hz)}
         for name, spec in self._cranes.items():
             self._tracks[Source("state", name)] = _Track(name, spec.state_rate_hz)
@@ -685,6 +687,7 @@ class InputValidator:
         while track.recent and t - track.recent[0] > 2.0 * self.limits.rate_window_s:
             track.recent.popleft()
         track.counts.accepted += 1
+        self.accepted_total += 1
         if late:
             track.counts.late += 1
         if self._newest_s is None or t > self._newest_s:

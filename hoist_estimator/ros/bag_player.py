@@ -180,6 +180,11 @@ class BagPlayer:
         in its own rclpy context.
     progress : bool, optional
         Show a progress line on stderr; default: only when stderr is a terminal.
+    relative_topics : bool
+        Publish each topic under its name relative to the node's namespace (the leading
+        ``/`` dropped), so a player node in ``/vessel1`` publishes ``/mru/motion`` on
+        ``/vessel1/mru/motion``; default: the recorded (absolute) names. ``/clock`` stays
+        absolute.
 
     Raises
     ------
@@ -209,6 +214,7 @@ class BagPlayer:
         wait_for_subscribers: float = 0.0,
         node: Any = None,
         progress: bool | None = None,
+        relative_topics: bool = False,
     ) -> None:
         rate = float(rate)
         if not (math.isfinite(rate) and rate > 0):
@@ -223,6 +229,7 @@ class BagPlayer:
         self.wait_for_subscribers = float(wait_for_subscribers)
         self._node = node
         self.progress = progress
+        self.relative_topics = bool(relative_topics)
         self._stop = threading.Event()
         self.info = open_bag(self.path, verify=False)
         self.topics = self._select(topics)
@@ -282,7 +289,9 @@ class BagPlayer:
     def _play_on(self, node: Any, classes: dict[str, type]) -> PlayStats:
         stats = PlayStats(counts={topic: 0 for topic in self.topics})
         publishers = {
-            topic: node.create_publisher(cls, topic, topic_qos(self.info.topics[topic]))
+            topic: node.create_publisher(
+                cls, topic.lstrip("/") if self.relative_topics else topic,
+                topic_qos(self.info.topics[topic]))
             for topic, cls in classes.items()
         }
         clock_pub = None

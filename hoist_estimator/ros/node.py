@@ -1,15 +1,21 @@
 """The rclpy hook-load estimator node: a thin shell around a ready :class:`Estimator`.
 
-Topics (DESIGN.md)
-------------------
-in (SensorDataQoS, REP 2003): ``/mru/motion`` (VesselMotion), ``/crane/<c>/load_pin``
-(LoadPin), ``/crane/<c>/state`` (CraneState);
-out: ``/crane/<c>/hook_load`` (HookLoadEstimate, reliable), ``/crane/<c>/alarm``
+Topics (DESIGN.md; relative names, so ``--ros-args -r __ns:=/vessel1`` and remapping work)
+------------------------------------------------------------------------------------------
+in (SensorDataQoS, REP 2003): ``mru/motion`` (VesselMotion), ``crane/<c>/load_pin``
+(LoadPin), ``crane/<c>/state`` (CraneState);
+out: ``crane/<c>/hook_load`` (HookLoadEstimate, reliable), ``crane/<c>/alarm``
 (HookLoadAlarm, reliable + transient local, so a late subscriber sees the active alarms),
-``/diagnostics`` (diagnostic_msgs/DiagnosticArray, every ``diagnostics_period_s``).
+``/diagnostics`` (diagnostic_msgs/DiagnosticArray, every ``diagnostics_period_s``; absolute,
+where diagnostic aggregators listen). In the root namespace the names are ``/mru/motion``,
+``/crane/<c>/load_pin`` and so on.
 
 Parameters (``--ros-args --params-file node.yaml``; see ``config/hook_load_estimator.params.yaml``)
 -------------------------------------------------------------------------------------------------
+Each has a descriptor (description, range, read-only: read at start-up), shown by
+``ros2 param describe``; :data:`PARAMETERS` lists them. A value of the wrong type or out of
+range is one error log line and exit 1.
+
 config_file (str, default: the package's config/thialf_dual_4x20.yaml)
     Vessel/crane/reeving/alarm configuration.
 cranes (str[], default: all cranes of the config)
@@ -17,15 +23,19 @@ cranes (str[], default: all cranes of the config)
 plant (str, "coupled"; [ADVANCED])
     Model run beside the crane: "coupled" (reevings + multibody, the measured vessel motion
     imposed) or "reeving" (each crane's reeving alone, vessel at rest).
-reorder_latency_s (float, 0.25 s; [ADVANCED])
+reorder_latency_s (float, 0.25 s, 0-10 s; [ADVANCED])
     Inputs are applied in header-stamp order once a newer stamp is this far ahead.
-diagnostics_period_s (float, 1.0 s)
+max_stamp_lead_s (float, 1.0 s, 0.05-3600 s; [ADVANCED])
+    An input stamped more than this ahead of the inputs' time (the newest accepted stamp,
+    run on by the node's clock) is rejected as INPUT_INVALID, unless an input of another
+    crane or the MRU confirms the jump (:mod:`hoist_estimator.estimation.inputs`).
+diagnostics_period_s (float, 1.0 s, 0.05-60 s)
     Period of /diagnostics and of the staleness check.
-idle_grace_s (float, 1.0 s; [ADVANCED])
+idle_grace_s (float, 1.0 s, 0-60 s; [ADVANCED])
     Input time is extrapolated with the clock (to release held inputs and detect stale ones
     when every input stopped) only after no message arrived for this long: a node that falls
     briefly behind its queue must not declare the queued messages late.
-input_queue_depth (int, 100; [ADVANCED])
+input_queue_depth (int, 100, 1-100000; [ADVANCED])
     History depth of the sensor subscriptions (best effort, REP 2003): 1 s of inputs at
     100 msg/s, so a pause of the node (GC, a re-hang of the model) loses no sample.
 use_sim_time (bool, false)
@@ -38,6 +48,7 @@ INPUT_INVALID alarm and a diagnostic, and the estimate continues.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import signal
 import threading
@@ -47,7 +58,10 @@ from typing import Any
 import rclpy
 import rclpy.executors
 from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.context import Context
+from rclpy.exceptions import ParameterException
+from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
@@ -56,7 +70,7 @@ from hoist_estimator.estimation.records import CraneStateSample, MruSample, PinS
 from hoist_estimator.msg import CraneState, HookLoadAlarm, HookLoadEstimate, LoadPin, VesselMotion
 from hoist_estimator.ros.qos import alarm_qos, diagnostics_qos, estimate_qos, sensor_qos
 
-__all__ = ["HookLoadEstimatorNode", "Epoch"]
+__all__ = ["HookLoadEstimatorNode", "Epoch", "PARAMETERS", "ParamSpec", "declare_parameters"]
 
 
 class Epoch:
@@ -87,6 +101,108 @@ def _f(x: float) -> float:
     return float(x) if x is not None else math.nan
 
 
+@dataclasses.dataclass(frozen=True)
+class ParamSpec:
+    """One node parameter: name, default, description and, for numbers, the closed range."""
+
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] = ()
+
+    def descriptor(self) -> ParameterDescriptor:
+        d = ParameterDescriptor(description=self.description, read_only=True)
+        if isinstance(self.default, bool) or self.low is None:
+            pass
+        elif isinstance(self.default, int):
+            d.integer_range = [IntegerRange(from_value=int(self.low), to_value=int(self.high),
+                                            step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(self.low),
+                                                         to_value=float(self.high), step=0.0)]
+        if self.choices:
+            d.additional_constraints = "one of: " + ", ".join(self.choices)
+        return d
+
+    def check(self, value: Any) -> Any:
+        """The value to declare (an integer given for a float becomes a float); raises
+        ValueError with a one-line reason."""
+        kind = type(self.default)
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        if kind is list:
+            ok = isinstance(value, (list, tuple)) and all(isinstance(x, str) for x in value)
+        else:
+            ok = isinstance(value, kind) and not (kind is not bool and isinstance(value, bool))
+        if not ok:
+            want = {float: "a number", int: "an integer", str: "a string", bool: "true or false",
+                    list: "a list of strings"}[kind]
+            raise ValueError(f"parameter {self.name}: expected {want}, got {value!r} "
+                             f"({self.description})")
+        if self.low is not None and not (self.low <= value <= self.high):
+            raise ValueError(f"parameter {self.name}: {value!r} is outside [{self.low:g}, "
+                             f"{self.high:g}] ({self.description})")
+        if self.choices and value not in self.choices:
+            raise ValueError(f"parameter {self.name}: {value!r} is not one of "
+                             f"{', '.join(self.choices)}")
+        return value
+
+
+#: The node's parameters (besides the standard use_sim_time).
+PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec("config_file", "", "vessel/crane/reeving/alarm configuration (YAML); empty: "
+              "the package's config/thialf_dual_4x20.yaml"),
+    ParamSpec("cranes", [""], "cranes to estimate; [''] = every crane of the config"),
+    ParamSpec("plant", "coupled", "model run beside the crane: coupled (reevings + vessel/"
+              "boom/block/load, measured vessel motion imposed) or reeving (reevings alone)",
+              choices=("coupled", "reeving")),
+    ParamSpec("reorder_latency_s", 0.25, "inputs are applied in stamp order once a newer "
+              "stamp is this far ahead [s]", 0.0, 10.0),
+    ParamSpec("max_stamp_lead_s", 1.0, "an input stamped more than this ahead of the inputs' "
+              "time (newest stamp, run on by the clock) is rejected as INPUT_INVALID unless "
+              "another crane or the MRU confirms the jump [s]", 0.05, 3600.0),
+    ParamSpec("diagnostics_period_s", 1.0, "period of /diagnostics and of the staleness "
+              "check [s]", 0.05, 60.0),
+    ParamSpec("idle_grace_s", 1.0, "input time runs on with the clock only after no message "
+              "arrived for this long [s]", 0.0, 60.0),
+    ParamSpec("input_queue_depth", 100, "history depth of the best-effort sensor "
+              "subscriptions [messages]", 1, 100000),
+)
+
+
+def declare_parameters(node, defaults: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Declare :data:`PARAMETERS` on ``node`` with their descriptors; return name -> value.
+
+    ``defaults`` overrides a spec's default (e.g. the config file given on the command line).
+
+    Raises
+    ------
+    ValueError
+        A given value of the wrong type or out of range (one-line reason).
+    """
+    overrides = getattr(node, "_parameter_overrides", None)  # rclpy's --ros-args -p values
+    values = {}
+    for spec in PARAMETERS:
+        default = (defaults or {}).get(spec.name, spec.default)
+        if isinstance(overrides, dict) and spec.name in overrides:
+            given = spec.check(overrides[spec.name].value)
+            overrides[spec.name] = Parameter(spec.name, value=given)
+        try:
+            node.declare_parameter(spec.name, default, spec.descriptor())
+        except ParameterException as err:  # what rclpy found, if the check above did not
+            raise ValueError(f"parameter {spec.name}: {' '.join(str(err).split())}") from None
+        values[spec.name] = node.get_parameter(spec.name).value
+    if isinstance(overrides, dict):
+        known = {p.name for p in PARAMETERS} | {"use_sim_time"}
+        unknown = sorted(k for k in overrides if k not in known and not k.startswith("qos_"))
+        if unknown:
+            node.get_logger().warning(f"unknown parameter(s) ignored: {', '.join(unknown)} "
+                                      f"(known: {', '.join(sorted(known))})")
+    return values
+
+
 class HookLoadEstimatorNode:
     """Wire a ready estimator to ROS topics.
 
@@ -101,7 +217,8 @@ class HookLoadEstimatorNode:
     """
 
     def __init__(self, node, estimator: Estimator, cranes, diagnostics_period_s: float = 1.0,
-                 idle_grace_s: float = 1.0, input_queue_depth: int = 100) -> None:
+                 idle_grace_s: float = 1.0, input_queue_depth: int = 100,
+                 max_stamp_lead_s: float | None = None) -> None:
         self.node = node
         self.est = estimator
         self.cranes = tuple(cranes)
@@ -113,18 +230,24 @@ class HookLoadEstimatorNode:
         self.published = 0
         self.received = 0
         self.idle_grace_s = float(idle_grace_s)
+        validator = estimator.validator
+        if max_stamp_lead_s is not None:
+            validator.limits = dataclasses.replace(validator.limits,
+                                                   max_lead_s=float(max_stamp_lead_s))
+        # the inputs' time runs on with the node's clock (wall or /clock) between samples
+        validator.clock = self._clock_s
         qos_in = sensor_qos(depth=int(input_queue_depth))
-        self._subs = [node.create_subscription(VesselMotion, "/mru/motion", self._on_mru,
+        self._subs = [node.create_subscription(VesselMotion, "mru/motion", self._on_mru,
                                                qos_in)]
         self._est_pub, self._alarm_pub = {}, {}
         for c in self.cranes:
             self._subs.append(node.create_subscription(
-                LoadPin, f"/crane/{c}/load_pin", lambda m, c=c: self._on_pin(m, c), qos_in))
+                LoadPin, f"crane/{c}/load_pin", lambda m, c=c: self._on_pin(m, c), qos_in))
             self._subs.append(node.create_subscription(
-                CraneState, f"/crane/{c}/state", lambda m, c=c: self._on_state(m, c), qos_in))
-            self._est_pub[c] = node.create_publisher(HookLoadEstimate, f"/crane/{c}/hook_load",
+                CraneState, f"crane/{c}/state", lambda m, c=c: self._on_state(m, c), qos_in))
+            self._est_pub[c] = node.create_publisher(HookLoadEstimate, f"crane/{c}/hook_load",
                                                      estimate_qos())
-            self._alarm_pub[c] = node.create_publisher(HookLoadAlarm, f"/crane/{c}/alarm",
+            self._alarm_pub[c] = node.create_publisher(HookLoadAlarm, f"crane/{c}/alarm",
                                                        alarm_qos())
         self._diag_pub = node.create_publisher(DiagnosticArray, "/diagnostics", diagnostics_qos())
         self._timer = node.create_timer(diagnostics_period_s, self._on_timer)
@@ -150,14 +273,25 @@ class HookLoadEstimatorNode:
             self.epoch.to_s(msg.header.stamp), msg.crane or topic_crane, msg.boom_angle,
             msg.slew_angle, msg.hoist_length, tuple(msg.winch_payout), tuple(msg.winch_speed)))
 
+    def _clock_s(self) -> float | None:
+        """The node's clock in the inputs' seconds (None before the first input, or while a
+        simulated clock has not received /clock)."""
+        if self.epoch.ns is None:
+            return None
+        ns = self.node.get_clock().now().nanoseconds
+        return None if ns == 0 else (ns - self.epoch.ns) / 1e9
+
     def _push(self, sample) -> None:
         if self._last_input_s is None:
             self.log.info(f"first input {type(sample).__name__} at {sample.t_s:.3f} s")
         self.received += 1
+        validator = self.est.validator
+        accepted = validator.accepted_total
         self.est.push(sample)
-        if math.isfinite(sample.t_s):
-            if self._last_input_s is None or sample.t_s > self._last_input_s:
-                self._last_input_s = sample.t_s
+        # only an accepted sample moves the input time: a stamp the validator held or
+        # rejected (e.g. an hour ahead) must not make every input look stale
+        if validator.accepted_total != accepted:
+            self._last_input_s = validator.newest_s
             self._last_input_wall = time.monotonic()
         self._publish(self.est.process())
 
@@ -240,39 +374,57 @@ class HookLoadEstimatorNode:
 
 
 def run_node(args) -> int:
-    """Build the estimator from the node's parameters and spin until Ctrl-C."""
+    """Build the estimator from the node's parameters and spin until Ctrl-C.
+
+    Returns 0, or 1 after one error log line for a bad parameter (wrong type, out of range,
+    an unknown crane or plant).
+    """
+    from hoist_estimator.errors import InputError
     from hoist_estimator.estimation.estimator import EstimatorSettings
     from hoist_estimator.estimation.coupled_plant import make_plant
     from hoist_estimator.io.config import default_config_path, load_config
 
     ros_args = list(args.ros_args or [])
     context = Context()
-    rclpy.init(args=["hook_load_estimator", "--ros-args", *ros_args] if ros_args else None,
-               context=context, signal_handler_options=SignalHandlerOptions.NO)
-    node = rclpy.create_node("hook_load_estimator", context=context)
     try:
-        node.declare_parameter("config_file", str(args.config or default_config_path()))
-        node.declare_parameter("cranes", [""])
-        node.declare_parameter("plant", "coupled")
-        node.declare_parameter("reorder_latency_s", 0.25)
-        node.declare_parameter("diagnostics_period_s", 1.0)
-        node.declare_parameter("idle_grace_s", 1.0)
-        node.declare_parameter("input_queue_depth", 100)
-        cfg = load_config(node.get_parameter("config_file").value or None)
-        cranes = [c for c in node.get_parameter("cranes").value if c] or list(cfg.cranes)
-        settings = EstimatorSettings(
-            reorder_latency_s=float(node.get_parameter("reorder_latency_s").value))
-        plant = make_plant(cfg, cranes, node.get_parameter("plant").value)
+        rclpy.init(args=["hook_load_estimator", "--ros-args", *ros_args] if ros_args else None,
+                   context=context, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as err:  # noqa: BLE001 - rcl reports bad arguments as several types
+        raise InputError(f"bad ROS arguments {' '.join(ros_args)!r}: "
+                         f"{' '.join(str(err).split())[:300]}") from None
+    node = rclpy.create_node("hook_load_estimator", context=context)
+    log = node.get_logger()
+    try:
+        try:
+            p = declare_parameters(node, {"config_file": str(args.config or default_config_path())})
+        except ValueError as err:
+            log.error(str(err))
+            return 1
+        cfg = load_config(p["config_file"] or None)
+        cranes = [c for c in p["cranes"] if c] or list(cfg.cranes)
+        unknown = [c for c in cranes if c not in cfg.cranes]
+        if unknown:
+            log.error(f"parameter cranes: {', '.join(unknown)} not in {p['config_file']} "
+                      f"(cranes: {', '.join(cfg.cranes)})")
+            return 1
+        settings = EstimatorSettings(reorder_latency_s=float(p["reorder_latency_s"]))
+        try:
+            plant = make_plant(cfg, cranes, p["plant"])
+        except InputError as err:
+            log.error(f"parameters plant/cranes: {err}")
+            return 1
         if hasattr(plant, "warm_up"):  # compile/load the kernels before any input arrives
-            node.get_logger().info("loading the model ...")
+            log.info("loading the model ...")
             plant.warm_up()
         est = Estimator(cfg, plant, settings)
         shell = HookLoadEstimatorNode(
-            node, est, cranes, float(node.get_parameter("diagnostics_period_s").value),
-            idle_grace_s=float(node.get_parameter("idle_grace_s").value),
-            input_queue_depth=int(node.get_parameter("input_queue_depth").value))
-        node.get_logger().info(f"hook_load_estimator: cranes {', '.join(cranes)}, "
-                               f"config {node.get_parameter('config_file').value}")
+            node, est, cranes, float(p["diagnostics_period_s"]),
+            idle_grace_s=float(p["idle_grace_s"]),
+            input_queue_depth=int(p["input_queue_depth"]),
+            max_stamp_lead_s=float(p["max_stamp_lead_s"]))
+        ns = node.get_namespace()
+        log.info(f"hook_load_estimator: cranes {', '.join(cranes)}, config {p['config_file']}"
+                 + (f", namespace {ns}" if ns != "/" else ""))
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         # Ctrl-C / SIGTERM only set a flag that the spin loop checks every 0.1 s: a
@@ -291,8 +443,8 @@ def run_node(args) -> int:
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
-        node.get_logger().info(f"received {shell.received} inputs, {est.late_dropped} late "
-                               f"(dropped); published {shell.published} estimates")
+        log.info(f"received {shell.received} inputs, {est.late_dropped} late "
+                 f"(dropped); published {shell.published} estimates")
     finally:
         node.destroy_node()
         context.try_shutdown()
