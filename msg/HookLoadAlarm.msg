@@ -10,7 +10,7 @@ std_msgs/Header header     # stamp = time of the input that raised or cleared th
 string crane               # crane name, e.g. "ps" or "sb"
 uint8 level                # [-] OK, WARN, ERROR or STALE (constants above)
 string code                # stable upper-case code: OVERLOAD, DAF_EXCEEDED, SLACK_WIRE, SENSOR_DISAGREE,
-                           #     SENSOR_STALE, INPUT_INVALID, MODEL_DIVERGENCE
+                           #     SENSOR_STALE, INPUT_INVALID, MODEL_DIVERGENCE, FRICTION_ABNORMAL
 string message             # human-readable explanation
 float64 value              # value that was checked, in the unit of the code (N, -, s)
 float64 limit              # limit it was checked against, same unit

@@ -24,6 +24,9 @@ Codes (``HookLoadAlarm.msg``) and their rules, with ``cfg`` the ``alarms:`` sect
   ``latch_time_s`` has passed since the last one.
 - ``MODEL_DIVERGENCE`` (WARN): |residual| > divergence_sigma x sigma at every evaluation for
   divergence_time_s; clears when back under for divergence_time_s / 2.
+- ``FRICTION_ABNORMAL`` (WARN): the friction the estimator has learned (converged) lies
+  outside the given bounds, as a multiple of the config's (a seized sheave or lost
+  lubrication: a maintenance finding); clears when back inside.
 
 Latching (no chatter): a raised alarm clears only after its hold condition (the clear side of
 the hysteresis) has been false at every evaluation for ``latch_time_s`` (for
@@ -223,6 +226,8 @@ class AlarmManager:
         static_load_N: float | None = None,
         residual_N: float | None = None,
         residual_sigma_N: float | None = None,
+        friction_scale: float | None = None,
+        friction_bounds: tuple[float, float] | None = None,
     ) -> list[AlarmEvent]:
         """Evaluate the measurement alarms of one crane at time ``t_s``.
 
@@ -246,6 +251,9 @@ class AlarmManager:
             static hook load [N] (SENSOR_DISAGREE; all three needed).
         residual_N, residual_sigma_N : float, optional
             Model residual (innovation) and its 1-sigma [N] (MODEL_DIVERGENCE; sigma > 0).
+        friction_scale, friction_bounds : float, (float, float), optional
+            Learned friction as a multiple of the config's [-], given once it has converged,
+            and the range it should lie in (FRICTION_ABNORMAL; both needed).
 
         Returns
         -------
@@ -357,6 +365,23 @@ class AlarmManager:
                 clear_msg=lambda: (
                     f"model residual {residual / 1e3:.1f} kN within {cfg.divergence_sigma:g} "
                     f"sigma ({limit / 1e3:.1f} kN) for {clear_delay:.1f} s"
+                ),
+            )
+        if _finite(friction_scale) and friction_bounds is not None:
+            scale = float(friction_scale)
+            lo, hi = friction_bounds
+            out = not lo <= scale <= hi
+            limit = hi if scale > hi else lo
+            self._evaluate(
+                events, state, crane, "FRICTION_ABNORMAL", t, Level.WARN,
+                raise_now=out, hold_now=out, value=scale, limit=limit, clear_limit=limit,
+                raise_msg=lambda: (
+                    f"learned sheave friction x{scale:.2f} of the config's, outside "
+                    f"{lo:g}-{hi:g}: inspect the sheaves (seized sheave, lubrication)"
+                ),
+                clear_msg=lambda: (
+                    f"learned sheave friction x{scale:.2f} of the config's, back inside "
+                    f"{lo:g}-{hi:g}"
                 ),
             )
         self._step_invalid(events, state, crane, t, ())

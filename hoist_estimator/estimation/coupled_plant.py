@@ -40,6 +40,7 @@ class CoupledPlant:
         self._hermite: dict[tuple, tuple] = {}
         self._accel_measured = False
         self._falls = {c: crane_config(cfg, c)[1].reeving.falls for c in self.cranes}
+        self._friction: dict[str, tuple[float, float]] = {}
 
     def falls(self, crane: str) -> int:
         return int(self._falls[crane])
@@ -81,6 +82,9 @@ class CoupledPlant:
         cfg = dataclasses.replace(self.cfg, load=dataclasses.replace(load, mass_t=mass_t))
         self._lift = coupled_lift(cfg, list(self.cranes))
         self._lift.reset(self._presc if np.any(self._presc) else None)
+        # after the reset, which restores the settled model's parameters too
+        for crane, (mu_kin, mu_stat) in self._friction.items():
+            self._lift.reevings[self.cranes.index(crane)].set_friction(mu_kin, mu_stat)
         self._pay = np.array([np.asarray(payout_m[c], dtype=float) for c in self.cranes])
         # the new model's reevings are settled at zero payout: the measured payout at the
         # (re)set is its reference (handing the model the absolute payout after a hoist
@@ -93,6 +97,13 @@ class CoupledPlant:
         self._support = 0.0
         self._support_target = 0.0
         self._static = self._static0.copy()
+
+    def set_friction(self, crane: str, mu_kin: float, mu_stat: float) -> None:
+        """The crane's sheaves run with these friction factors [-] from now on, also after a
+        :meth:`reset` (which rebuilds the model from the config)."""
+        self._friction[crane] = (float(mu_kin), float(mu_stat))
+        if self._lift is not None:
+            self._lift.reevings[self.cranes.index(crane)].set_friction(mu_kin, mu_stat)
 
     def carry(self, hook_static_N: dict[str, float]) -> None:
         """Make the model carry these static hook loads [N] from the next :meth:`advance` on

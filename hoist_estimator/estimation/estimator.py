@@ -40,6 +40,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hoist_estimator.estimation.alarms import AlarmManager
+from hoist_estimator.estimation.crane_parameters import CraneParameters, LearnedFriction
+from hoist_estimator.estimation.friction_learning import (CONVERGED, FrictionLearner,
+                                                          FrictionLearningSettings)
 from hoist_estimator.estimation.inputs import InputValidator
 from hoist_estimator.estimation.plant import Plant, PlantOutput
 from hoist_estimator.estimation.records import (AlarmEvent, CraneStateSample, DiagnosticRecord,
@@ -78,7 +81,15 @@ class EstimatorSettings:
         Time constant [s] with which the model's carried static load follows the estimated
         one while the winches move (plants with ``carry``; 0: the model keeps its hung load).
         A load picked up during a hoist then loads the model's sheaves as the real ones.
+    operating_sigma_rel : float
+        1-sigma of the static level while the winches move and until the operation is
+        attributed, as a fraction of the model's
+        friction step ``|c - 1|`` [-]: the model's sheaves pass from one stick-slip state to
+        the other a little out of step with the real ones (measured in calm water: up to 0.2
+        of the step, 1 % at the thesis friction, 2 % at 2.5 times it).
     level : LevelFilterSettings
+    friction : FrictionLearningSettings
+        Online identification of each crane's sheave friction (:mod:`friction_learning`).
     """
 
     reorder_latency_s: float = 0.25
@@ -89,7 +100,9 @@ class EstimatorSettings:
     reset_band: tuple[float, float] = (0.8, 1.25)
     winch_speed_threshold_m_s: float = 0.01
     load_follow_tau_s: float = 4.0
+    operating_sigma_rel: float = 0.2
     level: LevelFilterSettings = LevelFilterSettings()
+    friction: FrictionLearningSettings = FrictionLearningSettings()
 
 
 @dataclass(frozen=True)
@@ -158,6 +171,9 @@ class _Crane:
     history: deque = field(default_factory=deque)
     daf_window: deque = field(default_factory=deque)
     last_residual_sigma_N: float = float("nan")
+    friction: FrictionLearner | None = None
+    model_scale: float = 1.0        # friction scale the plant runs with [-]
+    was_operating: bool = False
 
 
 class Estimator:
@@ -170,10 +186,13 @@ class Estimator:
         The model run beside the crane (e.g. :class:`~hoist_estimator.estimation.plant.
         ReevingPlant` or the coupled plant). Its cranes are estimated.
     settings : EstimatorSettings
+    learned : CraneParameters, optional
+        What is known of the cranes (a parameters file of the node, ``replay`` or
+        ``calibrate``): the friction learner starts from it instead of the config.
     """
 
-    def __init__(self, cfg: Config, plant: Plant, settings: EstimatorSettings = EstimatorSettings()
-                 ) -> None:
+    def __init__(self, cfg: Config, plant: Plant, settings: EstimatorSettings = EstimatorSettings(),
+                 learned: CraneParameters | None = None) -> None:
         self.cfg = cfg
         self.plant = plant
         self.settings = settings
@@ -188,6 +207,7 @@ class Estimator:
                 cos_beta=math.cos(c.pins.beta_rad), block_weight_N=plant.block_weight_N(name),
                 plc_cf=c.pins.plc_correction_factor,
                 noise_wire_N=c.pins.noise_std_N * 0.5 / math.cos(c.pins.beta_rad))
+            self._cranes[name].friction = self._friction_prior(name, learned)
         self._mru: MruSample | None = None
         self._last_tick = -math.inf
         self._last_follow = -math.inf
@@ -195,6 +215,58 @@ class Estimator:
         self._now = -math.inf
         self._pending_issues: list[InputIssue] = []
         self.ticks = 0
+
+    def _friction_prior(self, crane: str, learned: CraneParameters | None) -> FrictionLearner:
+        fc = self.cfg.effects.sheave_friction
+        prior = None if learned is None else learned.friction.get(crane)
+        if prior is None:
+            fl = FrictionLearner.from_prior(fc.mu_kin, fc.mu_stat, self.settings.friction)
+        else:
+            fl = FrictionLearner.from_prior(fc.mu_kin, fc.mu_stat, self.settings.friction,
+                                            mu_kin=prior.mu_kin, log_sigma=prior.log_sigma,
+                                            operations=prior.operations)
+        if (fl.scale != 1.0 and fc.mu_kin > 0
+                and self.cfg.effects.is_enabled("sheave_friction")):
+            set_friction = getattr(self.plant, "set_friction", None)
+            if set_friction is not None:
+                set_friction(crane, fl.mu_kin, fl.mu_stat)
+                self._cranes[crane].model_scale = fl.scale
+        return fl
+
+    def _apply_friction(self, c: _Crane) -> None:
+        """At the start of an operation: the plant runs the crane with the learned friction."""
+        fl = c.friction
+        set_friction = getattr(self.plant, "set_friction", None)
+        if (set_friction is None or fl.scale == c.model_scale or fl.mu_kin_config <= 0
+                or not self.cfg.effects.is_enabled("sheave_friction")):
+            return
+        set_friction(c.name, fl.mu_kin, fl.mu_stat)
+        c.model_scale = fl.scale
+
+    def learned_parameters(self, source: str = "") -> CraneParameters:
+        """What the estimator has learned of each crane, for a parameters file."""
+        return CraneParameters({
+            c.name: LearnedFriction(c.friction.mu_kin, c.friction.mu_stat,
+                                    c.friction.log_sigma, c.friction.operations)
+            for c in self._cranes.values()}, source)
+
+    def friction(self, crane: str) -> FrictionLearner:
+        """The friction learner of ``crane`` (its state, decisions and uncertainty)."""
+        return self._cranes[crane].friction
+
+    def _attribution_rule(self, c: _Crane):
+        """The static filter's attribution rule for crane ``c``: the friction learner decides
+        whether an operation's change is friction, and the plant runs with what it learned."""
+        learner = c.friction
+        learn = (self.settings.friction.enabled and learner.mu_kin_config > 0
+                 and self.cfg.effects.is_enabled("sheave_friction"))
+        if not learn:
+            return None
+
+        def rule(change: float, model_level: float, crane_level: float) -> bool:
+            return learner.decide(change, model_level, crane_level, c.model_scale).friction
+
+        return rule
 
     # ------------------------------------------------------------------ inputs
     def push(self, sample: MruSample | PinSample | CraneStateSample) -> list[InputIssue]:
@@ -298,6 +370,7 @@ class Estimator:
         for c in self._cranes.values():
             f0 = (hooks[c.name] + c.block_weight_N) / c.falls
             c.filter = CraneLoadFilter(f0, 0.05 * f0, c.n_sensors, self.settings.level)
+            c.filter.rule = self._attribution_rule(c)
             c.history.clear()
             c.pending.clear()
         self._initialized = True
@@ -380,6 +453,9 @@ class Estimator:
         f_static_model = (model.hook_static_N + c.block_weight_N) / c.falls
         # 1. fuse the pin samples that arrived since the last tick, each at its own stamp
         operating = self._operating(c)
+        if operating and not c.was_operating:
+            self._apply_friction(c)
+        c.was_operating = operating
         filt = c.filter
         for p in c.pending:
             m = self._model_at(c, p.t_s)
@@ -395,10 +471,21 @@ class Estimator:
             r = c.noise_wire_N ** 2 + (s.dynamic_uncertainty * ci * dyn) ** 2 + 1.0
             filt.update(p.t_s, p.sensor_id, ci, z, r, operating)
         c.pending.clear()
-        filt.predict(t, operating)
+        n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
+        f_now = model.fall_force_N / c.falls
+        c_model = (float(np.mean(model.pin_wire_force_N[:n_pins])) / f_now
+                   if f_now > 0 and n_pins else None)
+        filt.predict(t, operating, c_model)
         # 2. static level and hook load
         f_static = filt.f
         p_static = filt.f_var
+        if filt.rule is not None and filt.awaiting_attribution:
+            # until the operation is attributed, the level carries the model's friction error,
+            # as uncertain as the friction is
+            p_static += (f_static * c.friction.level_sigma(filt.model_level)) ** 2
+        if (operating or filt.awaiting_attribution) and c_model is not None:
+            # and what the passage from one stick-slip state to the other left in it
+            p_static += (f_static * s.operating_sigma_rel * (c_model - 1.0)) ** 2
         static = f_static * c.falls - c.block_weight_N
         scale = static / model.hook_static_N if model.hook_static_N > 0 else 1.0
         dyn_hook = scale * (model.hook_load_N - model.hook_static_N)
@@ -471,7 +558,9 @@ class Estimator:
             t, c.name, hook_load_N=rec.hook_load_N, daf=rec.dynamic_amplification,
             min_tension_N=model.min_tension_N * scale, pin_difference_N=diff,
             predicted_pin_difference_N=pred, static_load_N=rec.static_load_N,
-            residual_N=rec.model_residual_N, residual_sigma_N=c.last_residual_sigma_N)
+            residual_N=rec.model_residual_N, residual_sigma_N=c.last_residual_sigma_N,
+            friction_scale=c.friction.scale if c.friction.state == CONVERGED else None,
+            friction_bounds=self.settings.friction.alarm_bounds)
 
     # ------------------------------------------------------------------ status
     def diagnostics(self) -> list[DiagnosticRecord]:
@@ -484,4 +573,15 @@ class Estimator:
             "estimating" if self._initialized else "waiting for pins and crane state",
             {"ticks": str(self.ticks), "late_dropped": str(self.late_dropped),
              "queued": str(len(self._buffer))}))
+        for c in self._cranes.values():
+            fl = c.friction
+            last = fl.decisions[-1].reason if fl.decisions else "no operation yet"
+            recs.append(DiagnosticRecord(
+                Level.WARN if fl.abnormal else Level.OK, f"hoist_estimator/{c.name}/friction",
+                f"sheave friction {fl.state}: x{fl.scale:.3f} of the config's "
+                f"(+-{100 * fl.log_sigma:.1f} %)",
+                {"mu_kin": f"{fl.mu_kin:.5f}", "mu_stat": f"{fl.mu_stat:.5f}",
+                 "scale": f"{fl.scale:.4f}", "scale_sigma_percent": f"{100 * fl.log_sigma:.2f}",
+                 "state": fl.state, "operations_learned": str(fl.operations),
+                 "load_changes": str(fl.load_changes), "last_operation": last}))
         return recs

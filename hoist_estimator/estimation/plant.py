@@ -83,6 +83,10 @@ class Plant(Protocol):
     def output(self, crane: str) -> PlantOutput:
         """The prediction for ``crane`` at the current model time."""
 
+    def set_friction(self, crane: str, mu_kin: float, mu_stat: float) -> None:
+        """Run the crane's sheaves with these friction factors [-] from now on (kept across
+        :meth:`reset`); the estimator sets what it has learned of the crane."""
+
 
 class ReevingPlant:
     """Each crane's reeving model with the block and load hanging as one mass; vessel at rest.
@@ -122,6 +126,9 @@ class ReevingPlant:
             self._load_kg[c] = max(float(hook_static_N[c]) / g, 0.0)
             model.settle_static(self._load_kg[c])
         self._t = float(t_s)
+
+    def set_friction(self, crane: str, mu_kin: float, mu_stat: float) -> None:
+        self._models[crane].set_friction(mu_kin, mu_stat)
 
     def advance(self, t_s, vessel, payout_m) -> None:
         dt = float(t_s) - self._t

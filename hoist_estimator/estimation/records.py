@@ -63,6 +63,7 @@ ALARM_CODES: tuple[str, ...] = (
     "SENSOR_STALE",
     "INPUT_INVALID",
     "MODEL_DIVERGENCE",
+    "FRICTION_ABNORMAL",
 )
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from hoist_estimator.estimation.crane_parameters import CraneParameters
 from hoist_estimator.estimation.estimator import (Estimator, EstimatorSettings,
                                                   HookLoadEstimateRecord)
 from hoist_estimator.estimation.plant import Plant
@@ -65,17 +66,22 @@ class ReplayResult:
     records : dict crane -> list of HookLoadEstimateRecord
     alarms : list of AlarmEvent
     ticks : int
+    estimator : Estimator or None
+        The estimator after the run: what it learned (``learned_parameters()``,
+        ``friction(crane)``) and its diagnostics.
     """
 
     estimates: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     records: dict[str, list[HookLoadEstimateRecord]] = field(default_factory=dict)
     alarms: list[AlarmEvent] = field(default_factory=list)
     ticks: int = 0
+    estimator: Estimator | None = None
 
 
 def replay(cfg: Config, rec: Recording, *, plant: Plant | None = None,
            settings: EstimatorSettings = EstimatorSettings(),
-           progress: Callable[[float], None] | None = None) -> ReplayResult:
+           progress: Callable[[float], None] | None = None,
+           learned: CraneParameters | None = None) -> ReplayResult:
     """Run the estimator over a recording (deterministic).
 
     Parameters
@@ -86,13 +92,15 @@ def replay(cfg: Config, rec: Recording, *, plant: Plant | None = None,
         Default: the coupled plant of the recording's cranes (vessel motion imposed).
     settings : EstimatorSettings
     progress : callable(fraction), optional
+    learned : CraneParameters, optional
+        A parameters file's contents: the estimator starts from what it holds.
     """
     cranes = [c for c in rec.cranes if c in cfg.cranes]
     if plant is None:
         from hoist_estimator.estimation.coupled_plant import make_plant
         plant = make_plant(cfg, cranes)
-    est = Estimator(cfg, plant, settings)
-    result = ReplayResult(records={c: [] for c in est.plant.cranes})
+    est = Estimator(cfg, plant, settings, learned)
+    result = ReplayResult(records={c: [] for c in est.plant.cranes}, estimator=est)
     t_end = max([p.t_s[-1] for p in rec.pins if p.t_s.size] + [1e-9])
     n = 0
     for sample in recording_samples(rec):

@@ -106,6 +106,26 @@ class CraneLoadFilter:
         self._p_pre: float | None = None
         self.fast = False
         self.attributions: list[tuple[float, float, bool]] = []
+        #: Optional attribution rule ``rule(change, model_level, crane_level) -> bool`` (True:
+        #: the change is the model's friction error), replacing the fixed
+        #: ``attribution_threshold``; the estimator's friction learner decides (and learns)
+        #: here. ``model_level`` is the model's correction ratio c after the operation,
+        #: ``crane_level`` the crane's own as the pins show it if the load did not change
+        #: (``b_before c_after (1 + change)``).
+        self.rule = None
+        self._c_pre: float | None = None
+        self._b_pre = 1.0
+        self._c_now = float("nan")
+
+    @property
+    def awaiting_attribution(self) -> bool:
+        """An operation has started and its attribution is not yet decided."""
+        return self._f_pre is not None
+
+    @property
+    def model_level(self) -> float:
+        """The model's mean correction ratio c at the last :meth:`predict` [-] (NaN before)."""
+        return self._c_now
 
     @property
     def f(self) -> float:
@@ -121,11 +141,17 @@ class CraneLoadFilter:
         """Friction-correction factor of pin ``sensor_id`` [-]."""
         return float(self.x[sensor_id])
 
-    def predict(self, t_s: float, operating: bool) -> None:
-        """Propagate to ``t_s`` [s]; ``operating``: the winches move now."""
+    def predict(self, t_s: float, operating: bool, c_model: float | None = None) -> None:
+        """Propagate to ``t_s`` [s]; ``operating``: the winches move now; ``c_model``: the
+        model's mean correction ratio (measuring-sheave force / mean fall force) now [-], for
+        the model's step across an operation (see :attr:`rule`)."""
+        if c_model is not None and math.isfinite(c_model):
+            self._c_now = float(c_model)
         if operating and not self._operating:
             if self._f_pre is None:  # a new operation (not one resumed before the decision)
                 self._f_pre, self._p_pre = self.f, self.f_var
+                self._c_pre = self._c_now if math.isfinite(self._c_now) else None
+                self._b_pre = float(np.mean(self.x[1:]))
             self._op_end = None
         if not operating and self._operating:
             self._op_end = t_s
@@ -147,7 +173,11 @@ class CraneLoadFilter:
 
     def _attribute(self, t_s: float) -> None:
         change = (self.f - self._f_pre) / self._f_pre
-        friction = abs(change) < self.s.attribution_threshold
+        if self.rule is not None and math.isfinite(self._c_now):
+            friction = bool(self.rule(change, self._c_now,
+                                      self._b_pre * self._c_now * (1.0 + change)))
+        else:
+            friction = abs(change) < self.s.attribution_threshold
         if friction:
             ratio = self.f / self._f_pre
             self.x[1:] *= ratio          # w_i = c_i b_i f unchanged
@@ -158,7 +188,7 @@ class CraneLoadFilter:
             for i in range(1, self.n + 1):
                 self.P[i, i] = var_b[i - 1] + self.s.b_sigma0 ** 2
         self.attributions.append((t_s, change, friction))
-        self._f_pre = self._p_pre = self._op_end = None
+        self._f_pre = self._p_pre = self._op_end = self._c_pre = None
 
     def update(self, t_s: float, sensor_id: int, c: float, z: float, r: float,
                operating: bool = False) -> float:

@@ -1325,6 +1325,19 @@ class ReevingModel:
         self._set_damping_from_state()
 
     # ---------------------------------------------------------------- configuration
+    def set_friction(self, mu_kin: float, mu_stat: float) -> None:
+        """Replace the friction factors [-] of every sheave (``0 <= mu_kin <= mu_stat``).
+
+        Only the friction law changes: the wire's state, the stick flags and the tensions stay
+        as they are, so a change while the sheaves stick acts at their next slip. Kernels read
+        the factors from the model's parameter array, so the change applies to every later
+        step, also through :meth:`kernel_args` handed out before.
+        """
+        self.friction = FrictionParameters(float(mu_kin), float(mu_stat),
+                                           self.friction.stribeck_lambda_s_per_m)
+        self._par[_P_MUK] = self.friction.mu_kin
+        self._par[_P_MUS] = self.friction.mu_stat
+
     @property
     def suspended_mass_kg(self) -> float:
         """Mass hanging on the reeving [kg]: block + load (case "load as part of the mass")."""
