@@ -13,9 +13,11 @@ Subscribe to TOPIC and print each message as YAML followed by a '---' line, the 
 the subscription's QoS follows the publishers (reliable / transient local only if every
 publisher offers it), so sensor topics (best effort) and latched alarms both connect.
 
-The topic must have a publisher within --timeout seconds (10 s without --timeout), else the
-command exits 1 with a one-line reason. With --count/--once it exits 1 if fewer messages
-arrived within --timeout.
+Like ros2 topic echo it waits for a publisher for as long as it takes (saying so once on
+stderr after 2 s); with --timeout the topic must have a publisher within that many seconds,
+else the command exits 1 with a one-line reason, and with --count/--once it exits 1 if
+fewer messages arrived within --timeout. A relative TOPIC is taken in the namespace set by
+--ros-args (-r __ns:=/vessel1), else in the root namespace.
 
 Differences from ros2 topic echo: arrays are never truncated; a 'byte' field prints as an
 integer; --field of a scalar prints it as a YAML scalar ('.nan' for NaN).
@@ -24,6 +26,7 @@ examples:
   hoist-estimator echo /crane/ps/hook_load
   hoist-estimator echo /crane/ps/load_pin --count 10 --field pin_force
   hoist-estimator echo /crane/ps/alarm --once --timeout 5
+  hoist-estimator echo crane/ps/hook_load --ros-args -r __ns:=/vessel1
 """
 
 
@@ -61,13 +64,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--timeout",
         type=_positive_float,
         metavar="S",
-        help="give up after S seconds [s] (topic discovery and --count); default: no limit",
+        help="give up after S seconds [s] (waiting for a publisher, and --count); "
+        "default: wait for ever",
     )
     parser.add_argument(
         "--field",
         metavar="F",
         help="print only this field; '.' selects sub-fields, e.g. header.stamp",
     )
+    parser.add_argument("--ros-args", nargs=argparse.REMAINDER, default=None, dest="ros_args",
+                        help="everything after this goes to ROS (namespace, remapping)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -76,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
 
     count = 1 if args.once else args.count
     try:
-        echo(args.topic, count=count, timeout=args.timeout, field=args.field)
+        echo(args.topic, count=count, timeout=args.timeout, field=args.field,
+             ros_args=args.ros_args)
     except BrokenPipeError:
         # Reader went away (e.g. '| head'): stop quietly, like other Unix tools.
         devnull = os.open(os.devnull, os.O_WRONLY)

@@ -31,10 +31,10 @@ from hoist_estimator.ros.convert import (
 )
 from hoist_estimator.ros.qos import sensor_qos
 
-__all__ = ["DISCOVERY_TIMEOUT_S", "EchoResult", "choose_qos", "echo"]
+__all__ = ["WAITING_NOTE_S", "EchoResult", "choose_qos", "echo"]
 
-DISCOVERY_TIMEOUT_S = 10.0
-"""How long [s] :func:`echo` waits for the topic to appear when no ``timeout`` is given."""
+WAITING_NOTE_S = 2.0
+"""After this long [s] without a publisher, :func:`echo` says once on stderr that it waits."""
 
 _POLL_S = 0.05  # graph polling / spin period [s]
 
@@ -87,27 +87,40 @@ def choose_qos(publishers: list[Any]) -> QoSProfile:
     return qos
 
 
-def _full_name(topic: str) -> str:
+def _full_name(topic: str, node: Any = None) -> str:
+    """The topic's full name: in the node's namespace and with its remapping when given,
+    else in the root namespace."""
     try:
-        name = expand_topic_name(topic, "hoist_echo", "/")
+        if node is not None:
+            name = node.resolve_topic_name(topic)
+        else:
+            name = expand_topic_name(topic, "hoist_echo", "/")
         validate_full_topic_name(name)
     except Exception as err:  # noqa: BLE001 - rclpy raises several exception types here
         raise InputError(f"invalid topic name {topic!r}: {' '.join(str(err).split())}") from None
     return name
 
 
-def _wait_for_topic(node: Any, topic: str, deadline: float, wait_s: float) -> tuple[str, list]:
-    """Wait until ``topic`` has a publisher and a single type; return (type, publishers)."""
+def _wait_for_topic(node: Any, topic: str, deadline: float | None,
+                    wait_s: float | None) -> tuple[str, list]:
+    """Wait until ``topic`` has a publisher and a single type (for ever when ``deadline``
+    is None, saying so once on stderr); return (type, publishers)."""
     types: list[str] = []
+    start = time.monotonic()
+    noted = False
     while True:
         types = dict(node.get_topic_names_and_types()).get(topic, [])
         publishers = node.get_publishers_info_by_topic(topic) if types else []
         if types and publishers:
             break
-        if time.monotonic() >= deadline:
+        now = time.monotonic()
+        if deadline is not None and now >= deadline:
             if types:
                 raise InputError(f"topic {topic} has no publisher (waited {wait_s:g} s)")
             raise InputError(f"topic {topic} did not appear within {wait_s:g} s")
+        if deadline is None and not noted and now - start >= WAITING_NOTE_S:
+            print(f"waiting for a publisher on {topic} ...", file=sys.stderr, flush=True)
+            noted = True
         time.sleep(_POLL_S)
     if len(types) > 1:
         raise InputError(
@@ -123,26 +136,30 @@ def echo(
     timeout: float | None = None,
     field: str | None = None,
     stream: IO[str] | None = None,
+    ros_args: list[str] | None = None,
 ) -> EchoResult:
     """Subscribe to ``topic`` and print every message as YAML (:func:`~.convert.to_yaml`).
 
     Parameters
     ----------
     topic : str
-        Topic name; a relative name is taken in the root namespace.
+        Topic name; a relative name is taken in the node's namespace (the root namespace
+        unless ``ros_args`` set one), and ``ros_args`` remapping applies.
     count : int, optional
         Stop after this many messages (``--once`` is ``count=1``); default: run until
         ``timeout`` or Ctrl-C.
     timeout : float, optional
         Overall limit [s], counted from the call: the topic must appear within it, and with
         ``count`` the messages must arrive within it. Without ``count`` the echo just ends at
-        ``timeout``. Default: no limit on messages; the topic must appear within
-        :data:`DISCOVERY_TIMEOUT_S`.
+        ``timeout``. Default: no limit; like ``ros2 topic echo``, wait for a publisher for as
+        long as it takes (saying so once on stderr after :data:`WAITING_NOTE_S`).
     field : str, optional
         Dotted field path (``"pin_force"``, ``"header.stamp"``): print only that field, as
         ``ros2 topic echo --field`` does (a scalar as one YAML scalar line).
     stream : text file, optional
         Where to print; default ``sys.stdout``. Each message is flushed at once.
+    ros_args : list of str, optional
+        ROS arguments for the echo's node (``["-r", "__ns:=/vessel1"]``).
 
     Returns
     -------
@@ -162,14 +179,14 @@ def echo(
     if timeout is not None and not timeout > 0:
         raise InputError(f"timeout must be positive, got {timeout}")
     out = sys.stdout if stream is None else stream
-    name = _full_name(topic)
+    _full_name(topic)  # a bad name fails before any DDS set-up
     start = time.monotonic()
-    wait_s = DISCOVERY_TIMEOUT_S if timeout is None else timeout
     end = None if timeout is None else start + timeout
     received = 0
 
-    with own_node(f"_hoist_echo_{os.getpid()}") as node:
-        msgtype, publishers = _wait_for_topic(node, name, start + wait_s, wait_s)
+    with own_node(f"_hoist_echo_{os.getpid()}", ros_args=ros_args) as node:
+        name = _full_name(topic, node)
+        msgtype, publishers = _wait_for_topic(node, name, end, timeout)
         cls = message_class(msgtype)
         parts = check_field_path(cls, field) if field is not None else None
         qos = choose_qos(publishers)

@@ -13,14 +13,28 @@ __all__ = ["own_node"]
 
 
 @contextlib.contextmanager
-def own_node(name: str, **node_kwargs: Any) -> Iterator[Any]:
+def own_node(name: str, ros_args: list[str] | None = None, **node_kwargs: Any) -> Iterator[Any]:
     """An rclpy node in a context of its own, without rclpy's signal handlers (so Ctrl-C
     raises KeyboardInterrupt as usual in the caller's loop); destroyed on exit.
 
-    ``node_kwargs`` go to ``rclpy.create_node`` (default: no parameter services, no rosout).
+    ``ros_args`` are what followed ``--ros-args`` on a command line (``-r __ns:=/vessel1``,
+    remapping); ``node_kwargs`` go to ``rclpy.create_node`` (default: no parameter services,
+    no rosout).
+
+    Raises
+    ------
+    InputError
+        ``ros_args`` that rcl does not accept (one line).
     """
     context = Context()
-    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
+    args = [name, "--ros-args", *ros_args] if ros_args else None
+    try:
+        rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as err:  # noqa: BLE001 - rcl reports bad arguments as several types
+        from hoist_estimator.errors import InputError
+
+        raise InputError(f"bad ROS arguments {' '.join(ros_args or [])!r}: "
+                         f"{' '.join(str(err).split())[:300]}") from None
     node = None
     kwargs = {"start_parameter_services": False, "enable_rosout": False, **node_kwargs}
     try:

@@ -83,11 +83,15 @@ def test_echo_prints_published_messages_and_fields(scripts_env):
                            "--timeout", "30", env=scripts_env),
         }
         results = _finish(procs)
+        topic_of = {"pin": "/test/load_pin", "hook": "/test/hook_load",
+                    "mru": "/test/vessel_motion", "pin_force": "/test/load_pin",
+                    "array": "/test/hook_load", "stamp": "/test/hook_load"}
     finally:
         _stop(pubs)
     for key, (rc, out, err) in results.items():
         assert rc == 0, (key, err[-2000:])
-        assert err == "", (key, err)
+        # nothing on stderr but, on a slow discovery, the note that it waits
+        assert err in ("", f"waiting for a publisher on {topic_of[key]} ...\n"), (key, err)
 
     for key, topic, count in (("pin", "/test/load_pin", 3), ("hook", "/test/hook_load", 3),
                               ("mru", "/test/vessel_motion", 2)):
@@ -154,6 +158,23 @@ def test_echo_of_a_topic_that_never_appears_exits_1_within_the_timeout(scripts_e
     assert lines[0].startswith("hoist-estimator echo: error: ")
     # waited the timeout, then gave up promptly (interpreter start-up included)
     assert 1.5 <= elapsed < 1.5 + 5.0, elapsed
+
+
+def test_echo_waits_for_a_publisher_by_default_and_takes_a_namespace(scripts_env):
+    # no --timeout: it waits beyond the 10 s it used to give up after, as ros2 topic echo does;
+    # the relative name is taken in the namespace given with --ros-args
+    echo = _echo("load_pin", "--once", "--ros-args", "-r", "__ns:=/test", env=scripts_env)
+    time.sleep(12.0)
+    assert echo.poll() is None, echo.communicate()[1][-2000:]
+    pubs = _start_publishers(scripts_env, ("/test/load_pin", "sensor", "40"))
+    try:
+        out, err = echo.communicate(timeout=40)
+    finally:
+        _stop(pubs)
+    assert echo.returncode == 0, err[-2000:]
+    assert err == "waiting for a publisher on /test/load_pin ...\n"
+    (doc,) = _documents(out)
+    assert doc["pin_force"] == 1471234.5
 
 
 def test_echo_usage_errors_exit_2(scripts_env):
