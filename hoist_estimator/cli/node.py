@@ -6,20 +6,24 @@ import argparse
 NAME = "node"
 HELP = "run the live hook-load estimator node (rclpy)"
 DESCRIPTION = """\
-Subscribe to /mru/motion, /crane/<c>/load_pin and /crane/<c>/state (SensorDataQoS), step the
+Subscribe to mru/motion, crane/<c>/load_pin and crane/<c>/state (SensorDataQoS), step the
 coupled model (reevings + vessel/boom/block/load, measured vessel motion imposed) beside
-the crane, and publish /crane/<c>/hook_load (HookLoadEstimate),
-/crane/<c>/alarm (HookLoadAlarm, latched) and /diagnostics. The same node is installed for
+the crane, and publish crane/<c>/hook_load (HookLoadEstimate),
+crane/<c>/alarm (HookLoadAlarm, latched) and /diagnostics. The names are relative: in the
+root namespace /mru/motion, /crane/ps/hook_load, ...; with -r __ns:=/vessel1 they move to
+/vessel1/... (/diagnostics stays absolute unless remapped). The same node is installed for
 `ros2 run hoist_estimator hook_load_estimator`.
 
 ROS parameters (after --ros-args, e.g. --params-file config/hook_load_estimator.params.yaml or
--p cranes:=[ps]): config_file, cranes, plant, reorder_latency_s, diagnostics_period_s,
-use_sim_time. Ctrl-C stops it.
+-p cranes:=[ps]): config_file, cranes, plant, reorder_latency_s, max_stamp_lead_s,
+diagnostics_period_s, idle_grace_s, input_queue_depth, use_sim_time (descriptions and
+ranges in the params file). A bad value is one error line and exit 1. Ctrl-C stops it.
 
 examples:
   hoist-estimator node
   hoist-estimator node --ros-args --params-file config/hook_load_estimator.params.yaml
   hoist-estimator node --ros-args -p cranes:="[ps]" -p use_sim_time:=true
+  hoist-estimator node --ros-args -r __ns:=/vessel1
 """
 
 

@@ -108,3 +108,32 @@ def test_a_bad_parameter_is_one_error_line_and_exit_1(arg, words, ros_env):
     assert len(lines) == 1 and lines[0].startswith("[ERROR]"), err
     assert all(w in lines[0] for w in words), lines[0]
     assert out == ""
+
+
+def test_the_shipped_params_file_names_every_parameter_and_applies_in_a_namespace():
+    import rclpy
+    import yaml
+    from rclpy.context import Context
+
+    from hoist_estimator.ros.node import PARAMETERS, declare_parameters
+    from .conftest import REPO
+
+    path = REPO / "config" / "hook_load_estimator.params.yaml"
+    (key, body), = yaml.safe_load(path.read_text()).items()
+    assert key == "/**/hook_load_estimator"
+    shipped = body["ros__parameters"]
+    assert set(shipped) == {p.name for p in PARAMETERS} | {"use_sim_time"}
+    assert all(shipped[p.name] == p.default for p in PARAMETERS)
+    # rcl reads it for the node in a namespace too (no DDS traffic: one in-process node)
+    context = Context()
+    rclpy.init(args=["x", "--ros-args", "--params-file", str(path), "-r", "__ns:=/vessel1",
+                     "-p", "input_queue_depth:=7"], context=context)
+    try:
+        node = rclpy.create_node("hook_load_estimator", context=context,
+                                 start_parameter_services=False, enable_rosout=False)
+        values = declare_parameters(node)
+        assert node.get_fully_qualified_name() == "/vessel1/hook_load_estimator"
+        assert values["input_queue_depth"] == 7 and values["max_stamp_lead_s"] == 1.0
+        node.destroy_node()
+    finally:
+        context.try_shutdown()
