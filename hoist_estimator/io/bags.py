@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import shutil
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -34,6 +33,7 @@ from rosbags.interfaces import (
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from hoist_estimator.errors import BagError, HoistEstimatorError, InputError
+from hoist_estimator.io.outputs import bag_folder_problem, make_staging, remove_staging
 from hoist_estimator.io.typestore import build_typestore, resolve_msgtype
 
 if TYPE_CHECKING:
@@ -213,7 +213,9 @@ class BagWriter:
 
     Use as a context manager. The bag is written into a temporary folder beside ``path`` and
     renamed to ``path`` only when the ``with`` block ends without an exception; otherwise the
-    temporary folder is removed and a pre-existing ``path`` is left untouched.
+    temporary folder is removed and a pre-existing ``path`` is left untouched. The temporary
+    folder is marked with the writer's process id; one left by a killed run is removed the next
+    time a bag is written to the same ``path`` (:mod:`hoist_estimator.io.outputs`).
 
     Parameters
     ----------
@@ -224,12 +226,15 @@ class BagWriter:
     typestore : Typestore, optional
         Typestore to serialize with; default :func:`~hoist_estimator.io.typestore.build_typestore`.
     overwrite : bool
-        Replace an existing ``path`` (only at the clean end of the ``with`` block).
+        Replace an existing ``path`` (only at the clean end of the ``with`` block). Only a bag
+        folder is replaced: a ``metadata.yaml`` with rosbag2 metadata and the storage files it
+        lists, nothing else.
 
     Raises
     ------
     BagError
-        ``path`` exists and ``overwrite`` is False (raised here, before anything is written).
+        ``path`` exists and ``overwrite`` is False, or it is not a bag folder (raised here,
+        before anything is written).
     InputError
         Unknown ``storage``.
 
@@ -255,8 +260,10 @@ class BagWriter:
             )
         self.storage = storage
         self.overwrite = bool(overwrite)
-        if self._target_exists() and not self.overwrite:
-            raise BagError(f"cannot write bag {self.path}: it exists already (use overwrite)")
+        if self._target_exists():
+            if not self.overwrite:
+                raise BagError(f"cannot write bag {self.path}: it exists already (use overwrite)")
+            self._check_replaceable()
         self.typestore = build_typestore() if typestore is None else typestore
         self._staging: Path | None = None
         self._writer: Writer | None = None
@@ -265,16 +272,18 @@ class BagWriter:
     def _target_exists(self) -> bool:
         return self.path.exists() or self.path.is_symlink()
 
+    def _check_replaceable(self) -> None:
+        """Only a bag folder (metadata.yaml and its storage files, nothing else) is replaced."""
+        problem = bag_folder_problem(self.path)
+        if problem is not None:
+            raise BagError(f"cannot write bag {self.path}: it exists and {problem}; only a bag "
+                           "is replaced")
+
     def __enter__(self) -> BagWriter:
         if self._writer is not None or self._staging is not None:
             raise BagError(f"cannot write bag {self.path}: writer is already open")
         with _bag_errors(self.path, "cannot write bag"):
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._staging = Path(
-                tempfile.mkdtemp(
-                    prefix=f".{self.path.name}.", suffix=".partial", dir=self.path.parent
-                )
-            )
+            self._staging = make_staging(self.path.parent, self.path.name, ".partial")
             try:
                 writer = Writer(
                     self._staging / self.path.name,
@@ -283,7 +292,7 @@ class BagWriter:
                 )
                 writer.open()
             except BaseException:
-                shutil.rmtree(self._staging, ignore_errors=True)
+                remove_staging(self._staging)
                 self._staging = None
                 raise
         self._writer = writer
@@ -379,8 +388,7 @@ class BagWriter:
                 with contextlib.suppress(Exception):
                     writer.abort()
         finally:
-            if staging is not None:
-                shutil.rmtree(staging, ignore_errors=True)
+            remove_staging(staging)
         return False
 
     def _install(self, built: Path, staging: Path) -> None:
@@ -391,6 +399,7 @@ class BagWriter:
                 return
             if not self.overwrite:
                 raise BagError(f"cannot write bag {self.path}: it exists already (use overwrite)")
+            self._check_replaceable()
             old = staging / f"{self.path.name}.old"
             os.replace(self.path, old)
             try:
@@ -432,6 +441,190 @@ def _check_storage_file(path: Path, storage: str, bag: Path) -> None:
                 raise BagError(f"cannot read bag {bag}: {path.name} is empty")
             if head != _SQLITE_MAGIC:
                 raise BagError(f"cannot read bag {bag}: {path.name} is not an SQLite database")
+
+
+# --------------------------------------------------------------------------------------------
+# compressed bags: decompression is bounded
+
+#: Largest ratio of decompressed to compressed bytes accepted when reading a compressed bag
+#: (rosbag2 file or message compression, MCAP chunk compression). Sensor bags compress by
+#: 5-10x with zstd (this package's bags: 6.4x); a decompression bomb by 1000x and more.
+MAX_DECOMPRESSION_RATIO = 200
+
+#: Decompressed bytes always accepted, whatever the ratio (a small file of constant values).
+DECOMPRESSION_SLACK_BYTES = 64 * 2**20
+
+#: The same floor for a single compressed message or MCAP chunk.
+_PIECE_SLACK_BYTES = 2**20
+
+try:  # Python 3.14 has compression.zstd; rosbags pulls in backports.zstd before that
+    from compression import zstd as _zstd  # type: ignore[import-not-found]
+except ImportError:  # pragma: no cover - depends on the Python version
+    from backports import zstd as _zstd  # type: ignore[import-not-found,no-redef]
+
+
+class DecompressionLimitError(Exception):
+    """Compressed data that expand beyond :data:`MAX_DECOMPRESSION_RATIO` (internal; turned
+    into a one-line :class:`BagError` naming the bag)."""
+
+
+def _decompression_limit(compressed_bytes: int, slack: int = DECOMPRESSION_SLACK_BYTES) -> int:
+    return MAX_DECOMPRESSION_RATIO * int(compressed_bytes) + slack
+
+
+def _limit_message(limit: int) -> str:
+    return (f"compressed data expand beyond {limit / 2**20:.0f} MiB ({MAX_DECOMPRESSION_RATIO} x "
+            "their size and a margin): refused as a decompression bomb")
+
+
+def _zstd_bounded(data: bytes, limit: int) -> bytes:
+    """Decompress every zstd frame of ``data``; DecompressionLimitError beyond ``limit`` bytes."""
+    parts: list[bytes] = []
+    total = 0
+    rest = bytes(data)
+    while rest:
+        decompressor = _zstd.ZstdDecompressor()
+        chunk = rest
+        while True:
+            piece = decompressor.decompress(chunk, max_length=limit + 1 - total)
+            chunk = b""
+            total += len(piece)
+            if total > limit:
+                raise DecompressionLimitError(_limit_message(limit))
+            parts.append(piece)
+            if decompressor.eof:
+                break
+            if decompressor.needs_input:
+                raise ValueError("truncated zstd data")
+        rest = decompressor.unused_data
+    return b"".join(parts)
+
+
+def _lz4_bounded(data: bytes, limit: int) -> bytes:
+    """Decompress an LZ4 frame; DecompressionLimitError beyond ``limit`` bytes."""
+    from lz4.frame import LZ4FrameDecompressor  # type: ignore[import-untyped]
+
+    decompressor = LZ4FrameDecompressor()
+    parts: list[bytes] = []
+    total = 0
+    chunk = bytes(data)
+    while True:
+        piece = decompressor.decompress(chunk, max_length=limit + 1 - total)
+        chunk = b""
+        total += len(piece)
+        if total > limit:
+            raise DecompressionLimitError(_limit_message(limit))
+        parts.append(piece)
+        if decompressor.eof or decompressor.needs_input:
+            break
+    return b"".join(parts)
+
+
+def _chunk_limit(data: bytes, size: int) -> int:
+    """Bytes an MCAP chunk may expand to: its declared size, if that is within the bound."""
+    limit = _decompression_limit(len(data), _PIECE_SLACK_BYTES)
+    if size > limit:
+        raise DecompressionLimitError(
+            f"an MCAP chunk declares {size} bytes from {len(data)} compressed: "
+            + _limit_message(limit))
+    return size
+
+
+class _BoundedZstdModule:
+    """Stands in for the zstd module in rosbags' rosbag2 reader: per-message decompression is
+    bounded (the file mode never reaches it: :func:`_readable` decompresses files itself)."""
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(_zstd, name)
+
+    @staticmethod
+    def decompress(data: bytes, *args: Any, **kwargs: Any) -> bytes:
+        return _zstd_bounded(data, _decompression_limit(len(data), _PIECE_SLACK_BYTES))
+
+
+def _install_bounded_decompressors() -> None:
+    """rosbags decompresses without a bound (a small zstd bag once wrote 0.96 GB to /tmp);
+    its reader's decompressors are replaced by bounded ones."""
+    from rosbags.rosbag2 import reader as rosbag2_reader
+    from rosbags.rosbag2 import storage_mcap
+
+    storage_mcap.DECOMPRESSORS["zstd"] = lambda x, size: _zstd_bounded(x, _chunk_limit(x, size))
+    storage_mcap.DECOMPRESSORS["lz4"] = lambda x, size: _lz4_bounded(x, _chunk_limit(x, size))
+    rosbag2_reader.zstd = _BoundedZstdModule()  # type: ignore[attr-defined]
+
+
+_install_bounded_decompressors()
+
+#: Name (in the system's temporary folder) of the folders a compressed bag is unpacked into.
+_UNPACK_NAME = "hoist_estimator-bag"
+
+
+def _unpack_file(src: Path, dst: Path, bag: Path) -> None:
+    """Stream-decompress one zstd storage file, bounded by its size."""
+    limit = _decompression_limit(src.stat().st_size)
+    total = 0
+    with src.open("rb") as raw, _zstd.open(raw, "rb") as infile, dst.open("wb") as outfile:
+        while block := infile.read(2**20):
+            total += len(block)
+            if total > limit:
+                raise BagError(f"cannot read bag {bag}: {src.name}: {_limit_message(limit)}")
+            outfile.write(block)
+
+
+@contextlib.contextmanager
+def _readable(path: Path) -> Iterator[Path]:
+    """The bag to hand to rosbags: ``path`` itself, or for a file-compressed rosbag2 folder an
+    uncompressed copy in a marked temporary folder (bounded, removed afterwards; one left by a
+    killed run is removed by the next)."""
+    meta = _compressed_metadata(path)
+    if meta is None or str(meta["rosbag2_bagfile_information"].get(
+            "compression_mode", "")).lower() != "file":
+        yield path
+        return
+    info = meta["rosbag2_bagfile_information"]
+    if str(info.get("compression_format", "")).lower() != "zstd":
+        raise BagError(f"cannot read bag {path}: unsupported compression format "
+                       f"{info.get('compression_format')!r} (zstd only)")
+    with _bag_errors(path, "cannot read bag"):
+        staging = make_staging(tempfile.gettempdir(), _UNPACK_NAME, ".unpacked")
+    try:
+        bag = staging / path.name
+        with _bag_errors(path, "cannot read bag"):
+            bag.mkdir()
+            names = []
+            for name in info["relative_file_paths"]:
+                src = path / Path(name).name
+                if not src.is_file():
+                    raise BagError(f"cannot read bag {path}: storage file {src.name} is missing")
+                out_name = src.name[:-5] if src.name.endswith(".zstd") else src.name + ".raw"
+                _unpack_file(src, bag / out_name, path)
+                _check_storage_file(bag / out_name, info["storage_identifier"], path)
+                names.append(out_name)
+            info = dict(info, relative_file_paths=names, compression_mode="",
+                        compression_format="")
+            if isinstance(info.get("files"), list):
+                info["files"] = [dict(f, path=n) if isinstance(f, dict) else f
+                                 for f, n in zip(info["files"], names)]
+            (bag / "metadata.yaml").write_text(
+                yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False),
+                encoding="utf-8")
+        yield bag
+    finally:
+        remove_staging(staging)
+
+
+def _compressed_metadata(path: Path) -> dict | None:
+    """The metadata of a rosbag2 folder with compressed storage, else None."""
+    if not path.is_dir():
+        return None
+    try:
+        meta = yaml.safe_load((path / "metadata.yaml").read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+    info = meta.get("rosbag2_bagfile_information") if isinstance(meta, dict) else None
+    if not isinstance(info, dict) or info.get("compression_mode") in (None, "", "none", "NONE"):
+        return None
+    return meta
 
 
 def _check_source(path: Path) -> str:
@@ -533,7 +726,8 @@ def open_bag(path: str | os.PathLike[str], verify: bool = True) -> BagInfo:
     """
     path = Path(path)
     storage = _check_source(path)
-    with _bag_errors(path, "cannot read bag"), _any_reader(path) as reader:
+    with _readable(path) as source, _bag_errors(path, "cannot read bag"), \
+            _any_reader(source) as reader:
         topics = _topic_infos(reader)
         message_count = int(reader.message_count)
         if message_count:
@@ -613,7 +807,8 @@ def read_messages(
     if isinstance(topics, str):
         topics = [topics]
     _check_source(path)
-    with _bag_errors(path, "cannot read bag"), _any_reader(path) as reader:
+    with _readable(path) as source, _bag_errors(path, "cannot read bag"), \
+            _any_reader(source) as reader:
         present = sorted({x.topic for x in reader.connections})
         wanted = list(dict.fromkeys(present if topics is None else topics))
         if missing := [x for x in wanted if x not in present]:

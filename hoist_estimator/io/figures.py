@@ -1,6 +1,7 @@
 """Saving report figures: matplotlib without a display, written atomically."""
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 
@@ -20,7 +21,13 @@ def save_figure(fig, path: str | os.PathLike[str], dpi: int = 100) -> Path:
     it; returns the path."""
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=dpi)
-    pyplot().close(fig)
-    os.replace(tmp, path)
+    try:
+        fig.savefig(tmp, dpi=dpi, format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    finally:
+        pyplot().close(fig)
     return path
