@@ -21,15 +21,18 @@ added effects at their fitted parameters (``result.after``). The gap is the one 
 pins' noise, on the held-out part). Forces are shown in kN, times in seconds since the bag's
 first whole second. The folder is written atomically: into a temporary sibling folder that is
 renamed into place at the end, so a failure leaves nothing half-written and an existing
-``out_dir`` is replaced only after success. matplotlib (Agg backend) only.
+``out_dir`` is replaced only after success. The folder carries a marker
+(:data:`REPORT_MARKER`, the list of the files written); only a folder with it, and with no
+other file, is ever replaced: a folder of the user's is refused, not emptied. matplotlib (Agg
+backend) only.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import shutil
-import tempfile
 import uuid
 from pathlib import Path
 from typing import Any
@@ -43,9 +46,10 @@ from hoist_estimator.diagnosis.workflow import FLOOR_MASS_CHANGE, DiagnosisResul
 from hoist_estimator.errors import HoistEstimatorError, InputError
 from hoist_estimator.io.config import Config
 from hoist_estimator.io.figures import pyplot, save_figure
+from hoist_estimator.io.outputs import STAGING_MARKER, make_staging
 
-__all__ = ["write_report", "param_unit", "format_params", "json_ready", "TRACE_WINDOW_S",
-           "FIGURES"]
+__all__ = ["write_report", "report_folder_problem", "REPORT_MARKER", "param_unit",
+           "format_params", "json_ready", "TRACE_WINDOW_S", "FIGURES"]
 
 #: Length of the time-trace window in the held-out part [s].
 TRACE_WINDOW_S = 60.0
@@ -588,6 +592,73 @@ def _write_contents(result: DiagnosisResult, cfg: Config, folder: Path, bag: str
     (folder / "report.md").write_text(_page(result, cfg, figures, bag), encoding="utf-8")
 
 
+#: File in every report folder the tool writes: the files it wrote (JSON). Only a folder
+#: carrying it, and holding no other file, is replaced by a new report.
+REPORT_MARKER = ".hoist_estimator_report"
+
+
+def report_folder_problem(out_dir: str | os.PathLike[str]) -> str | None:
+    """Why ``out_dir`` cannot take a report, or None if it can.
+
+    It can if it does not exist, is an empty folder, or is a report folder this tool wrote
+    (it carries :data:`REPORT_MARKER` and holds only the files listed there). Anything else
+    (a file, a link, a folder with other files) is never replaced.
+    """
+    out = Path(out_dir)
+    if out.is_symlink():
+        return "is a symbolic link"
+    if not out.exists():
+        return None
+    if not out.is_dir():
+        return "exists and is not a folder"
+    try:
+        entries = sorted(os.listdir(out))
+    except OSError as err:
+        return f"cannot be listed ({err.strerror or err})"
+    if not entries:
+        return None
+    try:
+        marker = json.loads((out / REPORT_MARKER).read_text(encoding="utf-8"))
+        written = set(marker["files"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return ("is a folder with files the tool did not write (no report marker); "
+                "choose a new or empty folder")
+    others = [e for e in entries if e != REPORT_MARKER and e not in written]
+    if others:
+        shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
+        return f"holds files the report did not write ({shown}); not replacing it"
+    if any((out / e).is_dir() or (out / e).is_symlink() for e in entries):
+        return "holds a folder or link the report did not write; not replacing it"
+    return None
+
+
+def _remove_old_report(old: Path) -> None:
+    """Delete a moved-aside old report: only the files its marker lists, then the folder."""
+    try:
+        written = set(json.loads((old / REPORT_MARKER).read_text(encoding="utf-8"))["files"])
+    except (OSError, ValueError, KeyError, TypeError):
+        written = set()
+    for name in sorted(written | {REPORT_MARKER}):
+        with contextlib.suppress(FileNotFoundError, IsADirectoryError, NotADirectoryError):
+            (old / name).unlink()
+    with contextlib.suppress(OSError):
+        old.rmdir()
+
+
+def _clean_old_reports(parent: Path, name: str) -> None:
+    """Remove ``.<name>.<hex>.old`` folders a killed run left while replacing a report (only
+    report folders this tool wrote)."""
+    try:
+        entries = os.listdir(parent)
+    except OSError:
+        return
+    for entry in entries:
+        if entry.startswith(f".{name}.") and entry.endswith(".old"):
+            old = parent / entry
+            if (old / REPORT_MARKER).is_file() and report_folder_problem(old) is None:
+                _remove_old_report(old)
+
+
 def write_report(result: DiagnosisResult, cfg: Config, out_dir: str | os.PathLike[str], *,
                  bag: str | None = None) -> Path:
     """Write the diagnosis report folder (module docstring) and return its ``report.md``.
@@ -599,8 +670,10 @@ def write_report(result: DiagnosisResult, cfg: Config, out_dir: str | os.PathLik
     cfg : Config
         The config the diagnosis ran with (the pins' noise levels for the bands and floors).
     out_dir : path-like
-        The folder to create; an existing one is replaced once the new one is complete.
-        Missing parent folders are created.
+        The folder to create. An existing one is replaced once the new one is complete, but
+        only an empty folder or a report folder this tool wrote (:func:`report_folder_problem`);
+        the old report's files are then deleted, nothing else. Missing parent folders are
+        created. A temporary folder left beside it by a killed run is removed.
     bag : str, optional
         The bag's path, named on the page.
 
@@ -612,17 +685,26 @@ def write_report(result: DiagnosisResult, cfg: Config, out_dir: str | os.PathLik
     Raises
     ------
     InputError
-        ``out_dir`` exists and is not a folder.
+        ``out_dir`` cannot take a report (:func:`report_folder_problem`).
     """
     out = Path(out_dir)
-    if (out.exists() or out.is_symlink()) and not out.is_dir():
-        raise InputError(f"report folder {out} exists and is not a folder")
+    problem = report_folder_problem(out)
+    if problem is not None:
+        raise InputError(f"report folder {out} {problem}")
     parent = out.parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=parent))
+    _clean_old_reports(parent, out.name)
+    tmp = make_staging(parent, out.name, ".tmp")
     try:
         _write_contents(result, cfg, tmp, bag)
+        files = sorted(e for e in os.listdir(tmp) if e not in (REPORT_MARKER, STAGING_MARKER))
+        (tmp / REPORT_MARKER).write_text(
+            json.dumps({"written_by": "hoist-estimator diagnose", "files": files}) + "\n",
+            encoding="utf-8")
+        (tmp / STAGING_MARKER).unlink()
         os.chmod(tmp, 0o755)  # mkdtemp makes it 0700; a report folder is for reading
+        problem = report_folder_problem(out)  # again: the folder may have changed meanwhile
+        if problem is not None:
+            raise InputError(f"report folder {out} {problem}")
         if out.exists():
             old = parent / f".{out.name}.{uuid.uuid4().hex[:8]}.old"
             os.rename(out, old)
@@ -631,10 +713,11 @@ def write_report(result: DiagnosisResult, cfg: Config, out_dir: str | os.PathLik
             except BaseException:
                 os.rename(old, out)
                 raise
-            shutil.rmtree(old, ignore_errors=True)
+            _remove_old_report(old)
         else:
             os.rename(tmp, out)
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        if tmp.exists():  # not renamed into place
+            shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out / "report.md"

@@ -4,7 +4,8 @@ Bags are simulated with a hidden effect the baseline lacks (:mod:`hoist_estimato
 cases`) and written with ``write_recording``; the CLI reads only their sensor topics. Checked:
 a hidden ``pin_calibration`` is named, on the pin that carries it, with the reading error it
 adds, the held-out gap at least halves, and ``--report`` writes a page whose figures exist
-(atomically: a failed write leaves an existing report untouched); ``--baseline-effects ""``
+(atomically: a failed write leaves an earlier report untouched, and only a folder the tool
+wrote is replaced); ``--baseline-effects ""``
 means no effect, and on a control bag whose truth has none nothing is identified; bad effect
 names, a missing bag and a bag without pins exit 1 with one line on stderr and write nothing;
 ``--help`` teaches the gap.
@@ -171,17 +172,20 @@ def test_help_explains_the_gap():
     assert "--baseline-effects" in text and "--report" in text and "JSON" in text
 
 
-def test_report_replaces_an_existing_folder_only_after_success(control_bag, tmp_path,
-                                                               monkeypatch):
+def test_report_replaces_an_earlier_report_only_after_success(control_bag, tmp_path,
+                                                              monkeypatch):
     from hoist_estimator.diagnosis import report as report_mod
     from hoist_estimator.diagnosis.workflow import DiagnoseSettings, diagnose
+    from hoist_estimator.errors import InputError
 
     _, rec = control_bag
     cfg = replace_effects(load_config(), [])
     result = diagnose(cfg, rec, settings=DiagnoseSettings(max_effects=0))  # baseline only
     out = tmp_path / "report"
-    out.mkdir()
-    (out / "old.txt").write_text("earlier report")
+    report_mod.write_report(result, cfg, out)  # an earlier report, marked as the tool's
+    marker = json.loads((out / report_mod.REPORT_MARKER).read_text())
+    assert set(marker["files"]) == {p.name for p in out.iterdir()} - {report_mod.REPORT_MARKER}
+    earlier = {p.name: p.read_bytes() for p in out.iterdir()}
 
     def broken(*args, **kwargs):
         raise RuntimeError("figure failed")
@@ -190,10 +194,17 @@ def test_report_replaces_an_existing_folder_only_after_success(control_bag, tmp_
     with pytest.raises(RuntimeError, match="figure failed"):
         report_mod.write_report(result, cfg, out)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]  # no temporary left
-    assert sorted(p.name for p in out.iterdir()) == ["old.txt"]      # the old one untouched
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == earlier  # the old one untouched
     monkeypatch.undo()
     page = report_mod.write_report(result, cfg, out)
-    assert page == out / "report.md" and not (out / "old.txt").exists()
+    assert page == out / "report.md"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
     assert {"gap.png", "traces.png", "psd.png", "residual_tests.png"} <= {
         p.name for p in out.iterdir()}
+    # a file of the user's in it: the folder is no longer the tool's alone, and is kept
+    (out / "notes.txt").write_text("mine")
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    with pytest.raises(InputError, match="notes.txt"):
+        report_mod.write_report(result, cfg, out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
