@@ -182,6 +182,74 @@ def non_empty(value: str) -> str | None:
     return None if value.strip() else "must not be empty"
 
 
+def at_most(hi: float, hint: str = "") -> Check:
+    """Return a check requiring ``value <= hi`` (a plausibility bound; ``hint`` says why)."""
+
+    def check(value: float) -> str | None:
+        return None if value <= hi else f"must be <= {hi:g}{hint}, got {value!r}"
+
+    return check
+
+
+def at_least(lo: float, hint: str = "") -> Check:
+    """Return a check requiring ``value >= lo`` (a plausibility bound; ``hint`` says why)."""
+
+    def check(value: float) -> str | None:
+        return None if value >= lo else f"must be >= {lo:g}{hint}, got {value!r}"
+
+    return check
+
+
+def magnitude_at_most(hi: float, hint: str = "") -> Check:
+    """Return a check requiring ``|value| <= hi``."""
+
+    def check(value: float) -> str | None:
+        return None if abs(value) <= hi else f"must be within +-{hi:g}{hint}, got {value!r}"
+
+    return check
+
+
+def all_of(*checks: Check) -> Check:
+    """Return a check that applies ``checks`` in order; the first reason wins."""
+
+    def check(value: Any) -> str | None:
+        for c in checks:
+            reason = c(value)
+            if reason is not None:
+                return reason
+        return None
+
+    return check
+
+
+#: Plausibility bounds (DESIGN: every value is checked for physical plausibility, so a unit
+#: slip such as a mass in kg under a ``_t`` key, or a count that would make a model run for
+#: ever, is refused with its key path). Generous: several times what heavy-lift cranes reach.
+MAX_MASS_T = 50_000.0
+"""Largest load, rigging or crane capacity [t]: the heaviest single lifts are ~48 000 t."""
+MAX_FALLS = 160
+"""Most parallel falls of a reeving [-]: 4 x 40 parts per winch (Thialf: 4 x 20)."""
+MAX_SEGMENTS = 50
+"""Most serial wire segments per winch in ``serial_lengths_m`` [-]."""
+MAX_RATE_HZ = 1000.0
+"""Highest sensor rate [Hz] (the model samples every input)."""
+MIN_TIME_STEP_S = 1e-4
+"""Smallest Newmark step [s] (a 1 h bag takes 3.6e7 steps at this one)."""
+MIN_REEVING_TIME_STEP_S = 1e-5
+"""Smallest sheave-chain sub-step [s] (the friction was tuned at 2 ms)."""
+MAX_LENGTH_M = 1000.0
+"""Longest crane dimension, wire segment or hoist length [m]."""
+MAX_TIME_S = 3600.0
+"""Longest alarm window, timeout or latch [s]."""
+
+_T_HINT = " t (tonnes: is it in kg?)"
+_LEN_HINT = " m"
+
+
+def _length(lo_check: Check | None = None, hi: float = MAX_LENGTH_M) -> Any:
+    return _rule(all_of(lo_check or positive, at_most(hi, _LEN_HINT)))
+
+
 def _rule(check: Check | None = None, *, key_check: Check | None = None) -> Any:
     """Field carrying a range rule for its scalars (and for its mapping keys)."""
     return field(metadata={"check": check, "key_check": key_check})
@@ -202,9 +270,9 @@ class VesselConfig:
 
     name: str = _rule(non_empty)
     """Label of the vessel [-], e.g. ``thialf``; no physics depends on it."""
-    mass_kg: float = _rule(positive)
+    mass_kg: float = _rule(all_of(positive, at_most(2e9, " kg (2 million t)")))
     """Displaced mass of the vessel [kg] (its motion is prescribed: only M_pp of eq. 5.5)."""
-    radii_of_gyration_m: tuple[float, float, float] = _rule(positive)
+    radii_of_gyration_m: tuple[float, float, float] = _length(hi=500.0)
     """Radii of gyration about the x (roll), y (pitch), z (yaw) axes through the CoG [m]."""
 
 
@@ -212,13 +280,13 @@ class VesselConfig:
 class WireConfig:
     """Hoist wire rope, Thialf 6xK36WS IWRC (thesis 2.2, Table 2.1)."""
 
-    diameter_m: float = _rule(positive)
+    diameter_m: float = _rule(all_of(positive, at_most(0.5, " m")))
     """Nominal rope diameter d [m]."""
     effective_area_m2: float = _rule(positive)
     """Net steel (metallic) cross-section A_eff [m^2]."""
-    mass_per_length_kg_per_m: float = _rule(positive)
+    mass_per_length_kg_per_m: float = _rule(all_of(positive, at_most(1000.0, " kg/m")))
     """Mass per unit length in air [kg/m]."""
-    ea_N: float = _rule(positive)
+    ea_N: float = _rule(all_of(positive, at_most(1e11, " N")))
     """Linear axial stiffness E*A_eff [N] (eq. 2.4)."""
     log_decrement: float = _rule(interval(0.0, 1.0, hi_closed=True))
     """Logarithmic decrement delta of the axial vibration [-] (eq. 2.17-2.18, thesis 4.4)."""
@@ -239,24 +307,25 @@ class ReevingConfig:
 
     arrangement: Arrangement
     """Load-pin position [-]: ``thialf`` at the dead end, ``balder`` next to the winches."""
-    falls: int = _rule(positive_multiple_of(4))
+    falls: int = _rule(all_of(positive_multiple_of(4),
+                              at_most(MAX_FALLS, " (4 x 40 parts per winch)")))
     """Parallel falls between main fall axle and block axle [-], 4 x parts per winch."""
-    hoist_length_m: float = _rule(positive)
+    hoist_length_m: float = _length()
     """Boom tip (main fall axle) to main block at the start [m]."""
     boom_angle_rad: float = _rule(
         interval(0.0, math.pi / 2, hi_label="pi/2", hint=" (radians above the horizontal)")
     )
     """Boom angle above the horizontal at the start [rad]."""
-    measuring_segment_m: float = _rule(positive)
+    measuring_segment_m: float = _length()
     """Wire length from the main fall axle to the measuring sheave [m] (thesis 4.5)."""
-    serial_lengths_m: dict[WinchName, tuple[float, ...]] = _rule(positive)
+    serial_lengths_m: dict[WinchName, tuple[float, ...]] = _length()
     """Per winch, the wire segments from drum to the main fall lead-in sheave, in order [m],
     without the boom-angle dependent segment (eq. 4.17), which follows the first entry."""
-    boom_segment_offset_x_m: float
+    boom_segment_offset_x_m: float = _rule(magnitude_at_most(MAX_LENGTH_M, _LEN_HINT))
     """Horizontal offset x_0 in the boom segment length of eq. 4.17 [m]."""
-    boom_segment_offset_z_m: float
+    boom_segment_offset_z_m: float = _rule(magnitude_at_most(MAX_LENGTH_M, _LEN_HINT))
     """Vertical offset z_0 in the boom segment length of eq. 4.17 [m]."""
-    boom_segment_radius_m: float = _rule(positive)
+    boom_segment_radius_m: float = _length()
     """Radius R in eq. 4.17: L2 = sqrt((x_0 + R cos a)^2 + (z_0 + R sin a)^2) [m]."""
 
     @property
@@ -286,15 +355,18 @@ class ReevingConfig:
                 )
             if not lengths:
                 yield (f"serial_lengths_m.{winch}", "must list at least one segment length")
+            elif len(lengths) > MAX_SEGMENTS:
+                yield (f"serial_lengths_m.{winch}",
+                       f"must list at most {MAX_SEGMENTS} segment lengths, got {len(lengths)}")
 
 
 @dataclass(frozen=True, slots=True)
 class SheaveConfig:
     """Sheave type used throughout the reeving (thesis 2.4, 4.3)."""
 
-    radius_m: float = _rule(positive)
+    radius_m: float = _rule(all_of(positive, at_most(10.0, " m")))
     """Pitch radius R of the sheave [m]."""
-    inertia_kg_m2: float = _rule(positive)
+    inertia_kg_m2: float = _rule(all_of(positive, at_most(1e6, " kg m^2")))
     """Polar mass moment of inertia J about the axle [kg m^2] (eq. 4.1)."""
     friction_radius_m: float = _rule(positive)
     """Arm r of the axle friction torque M_fric = mu F_pin r [m] (eq. 2.23)."""
@@ -316,11 +388,11 @@ class PinsConfig:
         interval(0.0, math.pi / 2, lo_closed=True, hi_label="pi/2", hint=" (radians)")
     )
     """Half-angle between wire and pin measuring direction [rad] (eq. 3.1)."""
-    plc_correction_factor: float = _rule(positive)
+    plc_correction_factor: float = _rule(all_of(positive, at_most(10.0)))
     """Constant correction factor C_f applied by the PLC [-] (eq. 3.2)."""
-    rate_hz: float = _rule(positive)
+    rate_hz: float = _rule(all_of(positive, at_most(MAX_RATE_HZ, " Hz")))
     """Sampling rate of each load pin [Hz]."""
-    noise_std_N: float = _rule(non_negative)
+    noise_std_N: float = _rule(all_of(non_negative, at_most(1e7, " N")))
     """Standard deviation of the white noise on each pin force [N]."""
 
 
@@ -329,20 +401,20 @@ class BoomConfig:
     """The crane boom in the vessel frame (multibody lift, thesis 5.2.2; REP-103 axes at the
     vessel CoG: x forward, y to port, z up). The boom angle is ``reeving.boom_angle_rad``."""
 
-    hinge_m: tuple[float, float, float]
+    hinge_m: tuple[float, float, float] = _rule(magnitude_at_most(MAX_LENGTH_M, _LEN_HINT))
     """Boom hinge (foot) position relative to the vessel CoG [m]."""
     slew_rad: float = _rule(
         interval(-2 * math.pi, 2 * math.pi, lo_closed=True, hi_closed=True, lo_label="-2 pi",
                  hi_label="2 pi", hint=" (radians from +x towards +y)")
     )
     """Horizontal direction of the boom, from +x (forward) counter-clockwise about +z [rad]."""
-    length_m: float = _rule(positive)
+    length_m: float = _length(hi=500.0)
     """Hinge to boom tip (main fall axle) [m]."""
-    mass_kg: float = _rule(positive)
+    mass_kg: float = _rule(all_of(positive, at_most(1e8, " kg")))
     """Mass of the boom [kg]."""
     cog_fraction: float = _rule(interval(0.0, 1.0))
     """Position of the boom's CoG from the hinge, as a fraction of its length [-]."""
-    width_m: float = _rule(positive)
+    width_m: float = _length(hi=100.0)
     """Width/depth of the boom's section, for its rotational inertia [m]."""
 
 
@@ -350,9 +422,9 @@ class BoomConfig:
 class RiggingConfig:
     """Hook and slings of one crane (thesis App. A)."""
 
-    hook_offset_m: float = _rule(positive)
+    hook_offset_m: float = _length(hi=100.0)
     """Hook (sling attachment) below the block centre (sheave axle) [m]."""
-    sling_half_spread_m: tuple[float, float] = _rule(positive)
+    sling_half_spread_m: tuple[float, float] = _length(hi=200.0)
     """Lift points at (+-sx, +-sy) around the hook in plan, global x and y [m]."""
 
 
@@ -360,9 +432,9 @@ class RiggingConfig:
 class CraneConfig:
     """One crane: capacity, main block, reeving, sheaves, load pins, boom, rigging."""
 
-    rated_capacity_t: float = _rule(positive)
+    rated_capacity_t: float = _rule(all_of(positive, at_most(MAX_MASS_T, _T_HINT)))
     """Rated hoist capacity with this reeving [t] (1 t = 1000 kg)."""
-    block_mass_kg: float = _rule(positive)
+    block_mass_kg: float = _rule(all_of(positive, at_most(5e6, " kg")))
     """Mass of the main block [kg]."""
     reeving: ReevingConfig
     """Hoist reeving of this crane."""
@@ -370,7 +442,7 @@ class CraneConfig:
     """Sheave type of this crane's reeving."""
     pins: PinsConfig
     """Load pins of this crane."""
-    state_rate_hz: float = _rule(positive)
+    state_rate_hz: float = _rule(all_of(positive, at_most(MAX_RATE_HZ, " Hz")))
     """Publishing rate of the crane state (boom, hoist length, winches) [Hz]."""
     boom: BoomConfig
     """Boom geometry and mass (multibody lift)."""
@@ -382,20 +454,20 @@ class CraneConfig:
 class LoadConfig:
     """The lifted load, shared by all cranes."""
 
-    mass_t: float = _rule(positive)
+    mass_t: float = _rule(all_of(positive, at_most(MAX_MASS_T, _T_HINT)))
     """Mass of the lifted object [t]."""
-    rigging_mass_t: float = _rule(non_negative)
+    rigging_mass_t: float = _rule(all_of(non_negative, at_most(MAX_MASS_T, _T_HINT)))
     """Mass of slings, shackles and spreader [t]."""
-    box_m: tuple[float, float, float] = _rule(positive)
+    box_m: tuple[float, float, float] = _length(hi=500.0)
     """Sides of the uniform box along x, y, z whose inertia the load has [m]."""
-    cog_offset_m: float
+    cog_offset_m: float = _rule(magnitude_at_most(MAX_LENGTH_M, _LEN_HINT))
     """Dual lift: CoG offset from the midpoint between the hooks, along the hook line towards
     the first crane [m] (0: equal split); ignored for a single lift (CoG under the hook)."""
-    lift_point_height_m: float = _rule(non_negative)
+    lift_point_height_m: float = _length(non_negative, hi=500.0)
     """Height of the lift points (sling ends on the load) above the load's CoG [m]."""
-    sling_height_m: float = _rule(positive)
+    sling_height_m: float = _length(hi=500.0)
     """Height of the hook above the lift points [m]."""
-    sling_ea_N: float = _rule(positive)
+    sling_ea_N: float = _rule(all_of(positive, at_most(1e12, " N")))
     """Axial stiffness E*A of one sling or grommet [N] (k = EA / L, thesis App. A)."""
 
 
@@ -403,7 +475,7 @@ class LoadConfig:
 class MruConfig:
     """Motion reference unit of the vessel."""
 
-    rate_hz: float = _rule(positive)
+    rate_hz: float = _rule(all_of(positive, at_most(MAX_RATE_HZ, " Hz")))
     """Output rate of the vessel motion [Hz]."""
 
 
@@ -411,9 +483,11 @@ class MruConfig:
 class DynamicsConfig:
     """Time stepping and damping of the coupled lift model (thesis 5.1-5.4)."""
 
-    time_step_s: float = _rule(interval(0.0, 0.05, hi_closed=True))
+    time_step_s: float = _rule(all_of(interval(0.0, 0.05, hi_closed=True),
+                                      at_least(MIN_TIME_STEP_S, " s")))
     """Newmark step of the multibody model and of the coupling [s]."""
-    reeving_time_step_s: float = _rule(positive)
+    reeving_time_step_s: float = _rule(all_of(
+        positive, at_least(MIN_REEVING_TIME_STEP_S, " s (the friction is tuned at 2 ms)")))
     """Largest internal step of the sheave-chain reeving within one coupling step [s]."""
     hoist_tangent_fraction: float = _rule(
         interval(0.7, 1.3, lo_closed=True, hi_closed=True,
@@ -440,11 +514,11 @@ class DynamicsConfig:
 class SheaveFrictionConfig:
     """Stick-slip axle friction with exponential mu(v) (thesis 2.4, eq. 2.19-2.24)."""
 
-    mu_kin: float = _rule(non_negative)
+    mu_kin: float = _rule(all_of(non_negative, at_most(1.0, " (a bearing's friction factor)")))
     """Kinetic friction factor mu_kin [-]."""
-    mu_stat: float = _rule(non_negative)
+    mu_stat: float = _rule(all_of(non_negative, at_most(1.0, " (a bearing's friction factor)")))
     """Static friction factor mu_stat [-], not below mu_kin."""
-    stribeck_lambda_s_per_m: float = _rule(positive)
+    stribeck_lambda_s_per_m: float = _rule(all_of(positive, at_most(1e6, " s/m")))
     """Decay rate lambda of mu(v) with the wire speed over the sheave [s/m] (eq. 2.20)."""
 
     def _validate(self) -> Problems:
@@ -471,9 +545,9 @@ class NonlinearWireStiffnessConfig:
 class BlockRotationConfig:
     """Roll of the main block that loads the two pins in anti-phase (thesis 3.3.2, App. E)."""
 
-    block_inertia_kg_m2: float = _rule(positive)
+    block_inertia_kg_m2: float = _rule(all_of(positive, at_most(1e9, " kg m^2")))
     """Roll mass moment of inertia of the main block [kg m^2]."""
-    pin_lever_arm_m: float = _rule(positive)
+    pin_lever_arm_m: float = _length(hi=20.0)
     """Offset of each equalizer's falls from the block centre [m]."""
 
 
@@ -481,9 +555,9 @@ class BlockRotationConfig:
 class SensorDynamicsConfig:
     """Load-pin amplifier low-pass and transport delay."""
 
-    time_constant_s: float = _rule(non_negative)
+    time_constant_s: float = _rule(all_of(non_negative, at_most(60.0, " s")))
     """Time constant of the first-order low-pass [s] (0 = none)."""
-    latency_s: float = _rule(non_negative)
+    latency_s: float = _rule(all_of(non_negative, at_most(10.0, " s")))
     """Transport delay PLC -> network [s]."""
 
 
@@ -493,9 +567,9 @@ class PinCalibrationConfig:
 
     sensor_id: int = _rule(one_of(1, 2))
     """Which pin is off [-] (``LoadPin.sensor_id``, 1 or 2)."""
-    scale: float = _rule(positive)
+    scale: float = _rule(all_of(positive, at_most(10.0)))
     """Multiplicative error [-] (1.0 = calibrated)."""
-    offset_N: float
+    offset_N: float = _rule(magnitude_at_most(1e7, " N"))
     """Additive error [N]."""
 
 
@@ -511,13 +585,13 @@ class WireDampingConfig:
 class BoomFlexibilityConfig:
     """Elastic boom suspension through the luffing (boom) wire."""
 
-    boom_wire_ea_N: float = _rule(positive)
+    boom_wire_ea_N: float = _rule(all_of(positive, at_most(1e11, " N")))
     """Axial stiffness E*A of one part of the boom wire [N]."""
-    boom_wire_length_m: float = _rule(positive)
+    boom_wire_length_m: float = _length(hi=1e5)
     """Installed length of the boom wire [m] (thesis Table 2.1)."""
-    boom_wire_parts: int = _rule(positive)
+    boom_wire_parts: int = _rule(all_of(positive, at_most(200)))
     """Parallel parts in the luffing reeving [-]."""
-    boom_wire_arm_m: float = _rule(positive)
+    boom_wire_arm_m: float = _length(hi=500.0)
     """Lever arm of the boom-wire line about the boom hinge [m]."""
 
 
@@ -566,19 +640,19 @@ class AlarmsConfig:
     """OVERLOAD clears below this fraction of the rated capacity [-] (hysteresis)."""
     daf_design: float = _rule(interval(1.0, 3.0, hi_closed=True))
     """DAF_EXCEEDED above this dynamic amplification factor [-]."""
-    daf_window_s: float = _rule(positive)
+    daf_window_s: float = _rule(all_of(positive, at_most(MAX_TIME_S, " s")))
     """Window over which the dynamic amplification factor is taken [s]."""
-    slack_min_tension_N: float = _rule(non_negative)
+    slack_min_tension_N: float = _rule(all_of(non_negative, at_most(1e7, " N")))
     """SLACK_WIRE when a fall's tension is below this [N]."""
     sensor_disagree_fraction: float = _rule(interval(0.0, 1.0))
     """SENSOR_DISAGREE margin beyond the modelled pin difference, fraction of static load [-]."""
-    sensor_stale_timeout_s: float = _rule(positive)
+    sensor_stale_timeout_s: float = _rule(all_of(positive, at_most(MAX_TIME_S, " s")))
     """SENSOR_STALE when an input is older than this [s]."""
-    divergence_sigma: float = _rule(positive)
+    divergence_sigma: float = _rule(all_of(positive, at_most(1000.0)))
     """MODEL_DIVERGENCE when |residual| exceeds this many standard deviations [-]..."""
-    divergence_time_s: float = _rule(positive)
+    divergence_time_s: float = _rule(all_of(positive, at_most(MAX_TIME_S, " s")))
     """... for at least this long [s]."""
-    latch_time_s: float = _rule(non_negative)
+    latch_time_s: float = _rule(all_of(non_negative, at_most(MAX_TIME_S, " s")))
     """Minimum time an alarm stays raised [s]."""
 
     def _validate(self) -> Problems:
@@ -616,6 +690,14 @@ class Config:
     def _validate(self) -> Problems:
         if not self.cranes:
             yield ("cranes", "must name at least one crane")
+        capacity = sum(c.rated_capacity_t for c in self.cranes.values())
+        suspended = self.load.mass_t + self.load.rigging_mass_t
+        if suspended > 2.0 * capacity:
+            yield (
+                "load.mass_t",
+                f"load and rigging {suspended:g} t exceed twice the cranes' rated capacity "
+                f"together ({capacity:g} t; tonnes: is it in kg?)",
+            )
         factor = self.effects.wire_damping.log_decrement_factor
         delta = self.wire.log_decrement * factor
         if delta > 1.0:
