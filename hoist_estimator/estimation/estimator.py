@@ -174,6 +174,7 @@ class _Crane:
     friction: FrictionLearner | None = None
     model_scale: float = 1.0        # friction scale the plant runs with [-]
     was_operating: bool = False
+    fold_from: float | None = None  # the model's c before a friction change [-]
 
 
 class Estimator:
@@ -242,6 +243,9 @@ class Estimator:
             return
         set_friction(c.name, fl.mu_kin, fl.mu_stat)
         c.model_scale = fl.scale
+        # the model's stuck sheaves slip to the new friction at the next step; the crane's
+        # do not: that jump of the model's c is folded into the pin factors
+        c.fold_from = c.filter.model_level if c.filter is not None else None
 
     def learned_parameters(self, source: str = "") -> CraneParameters:
         """What the estimator has learned of each crane, for a parameters file."""
@@ -475,6 +479,9 @@ class Estimator:
         f_now = model.fall_force_N / c.falls
         c_model = (float(np.mean(model.pin_wire_force_N[:n_pins])) / f_now
                    if f_now > 0 and n_pins else None)
+        if c.fold_from is not None and c_model is not None and math.isfinite(c.fold_from):
+            filt.rescale_pins(c.fold_from / c_model)
+        c.fold_from = None
         filt.predict(t, operating, c_model)
         # 2. static level and hook load
         f_static = filt.f

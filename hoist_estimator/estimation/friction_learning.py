@@ -32,9 +32,13 @@ or a parameters file, a small random walk per operation). An operation gives the
 used it is tested. A real load change (a load picked up during a hoist, ballast, a set-down)
 does not follow (1): it has the same sign whichever way the winches ran, so it gives ``c - 1``
 of the wrong sign, or a ratio the friction cannot make (outside ``scale_bounds``), or one more
-than ``gate_sigma`` standard deviations from what is known of k. Such an operation is a load
-change: the static level keeps the change and nothing is learned. Otherwise the change is the
-model's friction error: the level returns to its value before the operation (the filter moves
+than ``gate_sigma`` standard deviations from what is known of k. Nothing is learned from such
+an operation, and if the crane's level also lies further from the model's than the model's
+own friction step (``mismatch_steps``), it is a load change: the static level keeps the
+change. (Within a step it is taken as friction the model did not reproduce: with mu_stat far
+from the config's ratio to mu_kin, or after a short operation, the stuck sheaves keep part of
+the history and the level is not the power law's.) Otherwise the change is the model's
+friction error: the level returns to its value before the operation (the filter moves
 the change into its pin factors) and k is updated. The plant runs with the new k from the start
 of the next operation (changed while the sheaves stick, the model's sheaves would slip to the
 new friction and move the pins' level with nothing to explain it).
@@ -95,7 +99,11 @@ class FrictionLearningSettings:
         Operations that leave the model's ``|c_m - 1|`` smaller teach nothing about k; they
         are only tested [-].
     scale_bounds : (float, float)
-        Friction scales a crane can have [-]: a step that needs k outside is a load change.
+        Friction scales a crane can have [-]: a level that needs k outside is not learned.
+    mismatch_steps : float
+        A level that eq. (1) does not explain is still the friction's (attributed, not
+        learned) while it lies within this many of the model's friction steps ``|c_m - 1|``
+        of the model's level (plus ``gate_sigma`` level sigmas); beyond, a load change [-].
     drift_log_sigma : float
         Random walk of ln k per operation [-] (wear, lubrication, temperature).
     min_operations : int
@@ -115,6 +123,7 @@ class FrictionLearningSettings:
     gate_sigma: float = 3.5
     min_model_level: float = 0.01
     scale_bounds: tuple[float, float] = (0.2, 5.0)
+    mismatch_steps: float = 1.0
     drift_log_sigma: float = 0.01
     min_operations: int = 2
     converged_log_sigma: float = 0.06
@@ -277,23 +286,27 @@ class FrictionLearner:
             return self._record(friction, change, model_level, crane_level, False, k0, reason)
         ratio = dev_y / dev_m
         lo, hi = s.scale_bounds
+        # a level eq. (1) does not explain but no further from the model's than its own
+        # friction step: the stick-slip left the sheaves elsewhere (a short operation, a
+        # static friction far from the config's ratio); friction, not learned from
+        within_step = (abs(crane_level - model_level)
+                       <= s.mismatch_steps * abs(dev_m) + s.gate_sigma * math.sqrt(r_var))
         if ratio <= 0.0:
-            return self._record(False, change, model_level, crane_level, False, k0,
-                                f"pins at c {crane_level:.4f}, the model at {model_level:.4f}:"
-                                f" a load change of {100 * change:+.2f} %")
+            why = (f"pins at c {crane_level:.4f}, the model at {model_level:.4f} (change "
+                   f"{100 * change:+.2f} %)")
+            return self._unexplained(within_step, change, model_level, crane_level, k0, why)
         theta_obs = math.log(model_scale) + math.log(ratio) / s.sensitivity
         if not math.log(lo) <= theta_obs <= math.log(hi):
-            return self._record(False, change, model_level, crane_level, False, k0,
-                                f"friction x{math.exp(theta_obs):.2f} would be needed "
-                                f"(possible {lo:g}-{hi:g}): a load change of "
-                                f"{100 * change:+.2f} %")
+            why = (f"friction x{math.exp(theta_obs):.2f} would be needed (possible "
+                   f"{lo:g}-{hi:g}; change {100 * change:+.2f} %)")
+            return self._unexplained(within_step, change, model_level, crane_level, k0, why)
         obs_var = r_var / (s.sensitivity * dev_m) ** 2
         d_theta = theta_obs - self.log_scale
         z = abs(d_theta) / math.sqrt(prior_var + obs_var)
         if z > s.gate_sigma:
-            return self._record(False, change, model_level, crane_level, False, k0,
-                                f"friction x{math.exp(theta_obs):.2f} is {z:.1f} sigma from "
-                                f"x{k0:.3f}: a load change of {100 * change:+.2f} %")
+            why = (f"friction x{math.exp(theta_obs):.2f} is {z:.1f} sigma from x{k0:.3f} "
+                   f"(change {100 * change:+.2f} %)")
+            return self._unexplained(within_step, change, model_level, crane_level, k0, why)
         gain = prior_var / (prior_var + obs_var)
         self.log_scale += gain * d_theta
         self.log_var = (1.0 - gain) * prior_var
@@ -301,6 +314,14 @@ class FrictionLearner:
         return self._record(True, change, model_level, crane_level, True, k0,
                             f"pins at c {crane_level:.4f}, the model at {model_level:.4f}: "
                             f"friction x{self.scale:.3f} +- {100 * self.log_sigma:.1f} %")
+
+    def _unexplained(self, within_step: bool, change: float, model_level: float,
+                     crane_level: float, k0: float, why: str) -> FrictionDecision:
+        if within_step:
+            return self._record(True, change, model_level, crane_level, False, k0,
+                                f"{why}: within a friction step of the model, not learned")
+        return self._record(False, change, model_level, crane_level, False, k0,
+                            f"{why}: a load change")
 
     def _record(self, friction: bool, change: float, model_level: float, crane_level: float,
                 learned: bool, k0: float, reason: str) -> FrictionDecision:

@@ -122,6 +122,17 @@ class CraneLoadFilter:
         """An operation has started and its attribution is not yet decided."""
         return self._f_pre is not None
 
+    def rescale_pins(self, factor: float) -> None:
+        """Multiply every pin factor b_i by ``factor`` (and their uncertainty with them): the
+        model's correction ratio changed by ``1 / factor`` with nothing changing on the crane
+        (a change of the model's friction), so ``w_i = c_i b_i f`` stays as it was."""
+        if not (math.isfinite(factor) and factor > 0):
+            return
+        self.x[1:] *= factor
+        self.P[1:, :] *= factor
+        self.P[:, 1:] *= factor
+        self._b_pre *= factor
+
     @property
     def model_level(self) -> float:
         """The model's mean correction ratio c at the last :meth:`predict` [-] (NaN before)."""

@@ -1,0 +1,142 @@
+"""Study: the estimator on cranes whose friction is not the config's (coupled model, waves).
+
+Random cases from the documented range: mu_kin and mu_stat each x0.4-2.5 of the config's
+(independently; mu_stat at least mu_kin), Hs 0.5-3 m, Tp 8-12 s, dual-lift ``crane_ops`` bags
+(hoists and lowers of 1 m per winch every 60 s) of 20-30 min, load 3000-10000 t. The truth
+runs the coupled model with those factors and load; the estimator runs on the default config
+(its friction, its load) and learns. Per case and crane it reports the learned friction, the
+static error 40 s after each operation from the fourth on, the hook-load RMS error after the
+first 300 s against plc_load and against an oracle constant C_f fitted on the whole record,
+the 2-sigma coverage from the start, and the alarms raised.
+
+    .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --jobs 2
+
+Writes ``benchmarks/results/friction_learning.json`` and ``.md``.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def draw(seed: int) -> dict:
+    rng = np.random.default_rng(seed)
+    return {"seed": seed, "k_kin": float(np.exp(rng.uniform(math.log(0.4), math.log(2.5)))),
+            "k_stat": float(np.exp(rng.uniform(math.log(0.4), math.log(2.5)))),
+            "hs_m": float(rng.uniform(0.5, 3.0)), "tp_s": float(rng.uniform(8.0, 12.0)),
+            "duration_s": float(rng.choice([1200.0, 1500.0, 1800.0])),
+            "load_t": float(rng.uniform(3000.0, 10000.0))}
+
+
+def run_case(case: dict) -> dict:
+    from hoist_estimator.estimation.replay import replay, static_errors_after_operations
+    from hoist_estimator.io.config import load_config
+    from hoist_estimator.models import friction_parameters
+    from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
+
+    cfg = load_config()
+    f = cfg.effects.sheave_friction
+    mk = f.mu_kin * case["k_kin"]
+    ms = max(f.mu_stat * case["k_stat"], mk)
+    truth_cfg = dataclasses.replace(cfg, load=dataclasses.replace(
+        cfg.load, mass_t=case["load_t"] - cfg.load.rigging_mass_t))
+    sc = LiftScenario("crane_ops", case["duration_s"], SeaState(case["hs_m"], case["tp_s"]),
+                      seed=case["seed"], friction=friction_parameters(cfg, mu_kin=mk, mu_stat=ms))
+    t0 = time.perf_counter()
+    rec, _ = simulate_lift(truth_cfg, sc)
+    t1 = time.perf_counter()
+    res = replay(cfg, rec.without_truth())
+    t2 = time.perf_counter()
+    out = dict(case, mu_kin_truth=mk, mu_stat_truth=ms, replay_s=t2 - t1, simulate_s=t1 - t0,
+               cranes={})
+    rms = lambda x: float(np.sqrt(np.mean(x ** 2)))  # noqa: E731
+    for c, est in res.estimates.items():
+        tr = rec.truth_of(c)
+        t = est["t_s"]
+        h = np.interp(t, tr.t_s, tr.hook_load_N)
+        ok = np.isfinite(est["plc_load_N"])
+        late = ok & (t > t[0] + 300.0)
+        block = cfg.cranes[c].block_mass_kg * cfg.gravity_m_per_s2
+        raw = est["plc_load_N"] + block
+        a = float(np.sum(raw[ok] * (h[ok] + block)) / np.sum(raw[ok] ** 2))
+        statics = [e for _, e in static_errors_after_operations(res, rec, c)]
+        fl = res.estimator.friction(c)
+        mean_h = float(np.mean(h[late]))
+        out["cranes"][c] = {
+            "scale": fl.scale, "scale_sigma": fl.log_sigma, "state": fl.state,
+            "mu_kin_error": fl.mu_kin / mk - 1.0, "operations": fl.operations,
+            "load_changes": fl.load_changes,
+            "static_errors_after_3": statics[3:],
+            "estimate_rms_percent": 100 * rms(est["hook_load_N"][late] - h[late]) / mean_h,
+            "plc_rms_percent": 100 * rms(est["plc_load_N"][late] - h[late]) / mean_h,
+            "oracle_cf_rms_percent": 100 * rms(a * raw[late] - block - h[late]) / mean_h,
+            "coverage_2sigma": float(np.mean(np.abs(est["hook_load_N"][ok] - h[ok])
+                                             <= 2 * est["hook_load_sigma_N"][ok])),
+            "alarms": sorted({a.code for a in res.alarms if a.level > 0 and a.crane == c}),
+        }
+    return out
+
+
+def summarise(results: list[dict]) -> str:
+    rows = []
+    statics, n_ok = [], 0
+    for r in results:
+        for c, v in r["cranes"].items():
+            statics += v["static_errors_after_3"]
+            rows.append(
+                f"| {r['seed']} | {c} | {r['k_kin']:.2f} | {r['k_stat']:.2f} | {r['hs_m']:.1f} | "
+                f"{r['load_t']:.0f} | {v['scale']:.3f} ({100 * v['mu_kin_error']:+.1f} %) | "
+                f"{100 * max(map(abs, v['static_errors_after_3']), default=0):.2f} | "
+                f"{v['estimate_rms_percent']:.2f} | {v['plc_rms_percent']:.2f} | "
+                f"{v['oracle_cf_rms_percent']:.2f} | {v['coverage_2sigma']:.3f} | "
+                f"{', '.join(v['alarms']) or '-'} |")
+            n_ok += (v["estimate_rms_percent"] * 5 <= v["plc_rms_percent"]
+                     and v["estimate_rms_percent"] * 2 <= v["oracle_cf_rms_percent"])
+    within = sum(abs(e) <= 0.005 for e in statics)
+    head = ("| seed | crane | mu_kin x | mu_stat x | Hs [m] | load [t] | learned x (error) | "
+            "max static err after op 4+ [%] | est RMS [%] | plc RMS [%] | oracle C_f RMS [%] | "
+            "2-sigma coverage | alarms |\n|" + "---|" * 13)
+    n = sum(len(r["cranes"]) for r in results)
+    return (f"{head}\n" + "\n".join(rows) +
+            f"\n\nStatic error <= 0.5 % 40 s after an operation (4th on): {within} of "
+            f"{len(statics)} ({100 * within / max(len(statics), 1):.0f} %). Estimate >= 5x better "
+            f"than plc_load and >= 2x better than the oracle constant C_f: {n_ok} of {n} cranes.\n")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--cases", type=int, default=12)
+    ap.add_argument("--first-seed", type=int, default=5000)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--name", default="friction_learning")
+    a = ap.parse_args(argv)
+    cases = [draw(a.first_seed + i) for i in range(a.cases)]
+    results = []
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(a.jobs) as pool:
+        for r in pool.map(run_case, cases):
+            results.append(r)
+            print(f"[{len(results)}/{len(cases)}] seed {r['seed']} "
+                  f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / f"{a.name}.json").write_text(json.dumps(results, indent=1))
+    md = summarise(results)
+    (RESULTS / f"{a.name}.md").write_text(
+        f"# Friction learning study ({a.cases} cases, seeds {a.first_seed}-"
+        f"{a.first_seed + a.cases - 1}, {time.perf_counter() - t0:.0f} s)\n\n{md}")
+    print(md)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
