@@ -42,6 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from hoist_estimator.cli._checks import bag_cranes, check_pins
     from hoist_estimator.errors import InputError
     from hoist_estimator.estimation.friction_fit import calibrate_crane
     from hoist_estimator.io.config import load_config
@@ -49,7 +50,8 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config)
     rec = read_recording(args.bag)
-    cranes = args.crane or [c for c in rec.cranes if c in cfg.cranes]
+    cranes = list(dict.fromkeys(args.crane)) if args.crane else [
+        c for c in rec.cranes if c in cfg.cranes]
     unknown = [c for c in cranes if c not in cfg.cranes]
     if unknown:
         raise InputError(f"crane {unknown[0]!r} is not in the config "
@@ -57,6 +59,15 @@ def run(args: argparse.Namespace) -> int:
     if not cranes:
         raise InputError(f"{args.bag}: no crane of the config in the bag "
                          f"(bag: {', '.join(rec.cranes) or 'none'})")
+    for crane in rec.cranes:
+        if crane not in cfg.cranes:
+            raise InputError(f"{args.bag}: crane {crane!r} of the bag is not in the config (it "
+                             f"has {', '.join(cfg.cranes)})")
+    missing = [c for c in cranes if c not in bag_cranes(rec)]
+    if missing:
+        raise InputError(f"{args.bag}: no samples of crane {missing[0]!r} in the bag (it has "
+                         f"{', '.join(bag_cranes(rec)) or 'none'})")
+    check_pins(rec, cfg, cranes, args.bag)
     tty = sys.stderr.isatty()
 
     def progress(line: str) -> None:
@@ -76,20 +87,39 @@ def run(args: argparse.Namespace) -> int:
                  "direction": "lowering" if f.kind == "lower" else "hoisting",
                  "C_f": f.value, "std": f.std, "count": f.count,
                  "step_percent": f.step_percent} for f in cal.factors],
-            "suspended_weight_t": cal.load_N / cfg.gravity_m_per_s2 / 1000.0,
-            "hook_load_t": (cal.load_N / cfg.gravity_m_per_s2 - cfg.cranes[crane].block_mass_kg)
-            / 1000.0,
+            "suspended_weight_t": _finite(cal.load_N / cfg.gravity_m_per_s2 / 1000.0),
+            "hook_load_t": _finite((cal.load_N / cfg.gravity_m_per_s2
+                                    - cfg.cranes[crane].block_mass_kg) / 1000.0),
             "mu_kin": None if math.isnan(cal.mu_kin) else cal.mu_kin,
             "mu_stat": None if math.isnan(cal.mu_stat) else cal.mu_stat,
             "rms_step_misfit_percent": (None if math.isnan(cal.rms_step_misfit_percent)
                                         else cal.rms_step_misfit_percent),
         }
     if args.json:
-        json.dump(out, sys.stdout, indent=2)
+        json.dump(_json_ready(out), sys.stdout, indent=2, allow_nan=False)
         print()
     else:
         _print(out)
     return 0
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def _json_ready(x):
+    """JSON has no NaN: a number that is not finite becomes null."""
+    if isinstance(x, dict):
+        return {k: _json_ready(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_ready(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _fmt(x, spec: str) -> str:
+    return "-" if x is None else format(x, spec)
 
 
 def _print(out: dict) -> None:
@@ -97,8 +127,9 @@ def _print(out: dict) -> None:
     for crane, res in out["cranes"].items():
         cf = {(f["sensor_id"], f["direction"]): f for f in res["correction_factors"]}
         sensors = sorted({k[0] for k in cf})
-        print(f"\ncrane {crane}: hook load {res['hook_load_t']:.0f} t (block + load "
-              f"{res['suspended_weight_t']:.0f} t), {len(res['operations'])} operations")
+        print(f"\ncrane {crane}: hook load {_fmt(res['hook_load_t'], '.0f')} t (block + load "
+              f"{_fmt(res['suspended_weight_t'], '.0f')} t), {len(res['operations'])} "
+              "operations")
         head = "".join(f"  sensor {s} " for s in sensors)
         print(f"  {'':10s}{head}")
         for direction in ("lowering", "hoisting"):

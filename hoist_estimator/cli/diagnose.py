@@ -41,8 +41,13 @@ examples:
 
 --report DIR writes DIR/report.md (summary, added effects, every round's candidates, the
 regions of disagreement) with PNG figures (time traces and PSDs before and after, residual
-tests, the gap effect by effect) and DIR/diagnosis.json; an existing DIR is replaced once the
-new report is complete.
+tests, the gap effect by effect) and DIR/diagnosis.json. DIR must be new, empty, or a report
+folder written before (it carries a marker file, .hoist_estimator_report, listing its files);
+that one is replaced once the new report is complete. A folder with other files is refused
+before the diagnosis runs, never emptied.
+
+The bag must hold the lift's cranes and no others: the config's first two (a dual lift), or
+those given with --cranes (e.g. --cranes ps for a single lift of the config's load on ps).
 
 JSON (stdout, one document): {"identified": [effect names in the order added, [] when nothing
 is missing], "gap_before", "gap_after" (held-out gap), "steps": [{"name", "params",
@@ -58,6 +63,8 @@ phase), "elapsed_s", "model_runs", "report" (the report.md path, with --report)}
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from hoist_estimator.cli._checks import add_cranes_argument
+
     p.add_argument("bag", metavar="BAG", help="rosbag2 folder, .mcap or .db3 file")
     p.add_argument("--config", default=None, metavar="YAML",
                    help="configuration file (default: config/thialf_dual_4x20.yaml)")
@@ -65,7 +72,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="effects of the baseline model, comma-separated ('' = none; default: "
                         "the config's effects.enabled)")
     p.add_argument("--report", default=None, metavar="DIR",
-                   help="write a Markdown report with PNG figures into this folder")
+                   help="write a Markdown report with PNG figures into this folder (a new or "
+                        "empty one, or a report folder written before, which is replaced)")
+    add_cranes_argument(p)
     p.add_argument("--json", action="store_true", help="print the result as one JSON document")
     p.add_argument("--holdout", type=float, default=0.4, metavar="F",
                    help="share of the bag (its end) held out for judging [-] (0.1-0.7, "
@@ -94,23 +103,27 @@ def _settings(args: argparse.Namespace):
         raise InputError(f"--holdout: {err}") from None
 
 
-def _check_report_dir(path: str) -> None:
-    """Fail before the diagnosis runs if the report folder cannot be written."""
+def _check_report_dir(path: str, inputs) -> None:
+    """Fail before the diagnosis runs if the report folder cannot be written: an input, a
+    file, a folder of the user's (only an empty folder or a report this tool wrote is
+    replaced), or no writable parent."""
+    from hoist_estimator.diagnosis.report import report_folder_problem
     from hoist_estimator.errors import InputError
+    from hoist_estimator.io.outputs import check_not_an_input, check_writable_parent
 
-    if (os.path.exists(path) or os.path.islink(path)) and not os.path.isdir(path):
-        raise InputError(f"--report {path} exists and is not a folder")
-    parent = os.path.dirname(os.path.abspath(path))
-    while not os.path.exists(parent):
-        parent = os.path.dirname(parent)
-    if not os.path.isdir(parent) or not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"--report {path}: cannot create it in {parent} (not a writable folder)")
+    check_not_an_input(path, inputs, "--report")
+    problem = report_folder_problem(path)
+    if problem is not None:
+        raise InputError(f"--report {path} {problem}")
+    check_writable_parent(path, "--report")
 
 
-def _check_recording(rec, cfg, bag: str) -> None:
-    """What the model needs from the bag: vessel motion, load pins, crane state per crane."""
+def _check_recording(rec, cfg, bag: str, cranes, cranes_given: bool) -> None:
+    """What the model needs from the bag: vessel motion, load pins, crane state per crane,
+    the lift's cranes and no others, usable pins."""
     import numpy as np
 
+    from hoist_estimator.cli._checks import check_lift_matches_bag, check_pins
     from hoist_estimator.errors import InputError
 
     if rec.mru is None or np.asarray(rec.mru.t_s).size == 0:
@@ -128,9 +141,12 @@ def _check_recording(rec, cfg, bag: str) -> None:
         if not any(s.crane == crane and np.asarray(s.t_s).size for s in rec.states):
             raise InputError(f"{bag}: no crane state (/crane/{crane}/state) for crane "
                              f"{crane!r}: the model needs the winch payouts")
+    check_lift_matches_bag(rec, cfg, cranes, bag, cranes_given)
+    check_pins(rec, cfg, cranes, bag)
 
 
 def run(args: argparse.Namespace) -> int:
+    from hoist_estimator.cli._checks import lift_cranes
     from hoist_estimator.diagnosis.report import json_ready
     from hoist_estimator.diagnosis.workflow import diagnose
     from hoist_estimator.io.config import load_config
@@ -141,10 +157,11 @@ def run(args: argparse.Namespace) -> int:
     settings = _settings(args)
     cfg = parse_effects(load_config(args.config), args.baseline_effects,
                         source="--baseline-effects")
+    cranes = lift_cranes(cfg, args.cranes)
     if args.report is not None:
-        _check_report_dir(args.report)
+        _check_report_dir(args.report, [args.bag, args.config])
     rec = read_recording(args.bag)  # sensor topics only: never the truth
-    _check_recording(rec, cfg, args.bag)
+    _check_recording(rec, cfg, args.bag, cranes, args.cranes is not None)
 
     def progress(message: str) -> None:
         print(f"[{time.perf_counter() - t_start:7.1f} s] {message}", file=sys.stderr,

@@ -81,6 +81,13 @@ def _summary(stats, rate: float) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``play``; 0 when the bag was played to the end, 130 after Ctrl-C."""
+    from hoist_estimator.errors import InputError
+
+    if not 0.01 <= args.rate <= 1000.0:
+        raise InputError(f"--rate must lie in [0.01, 1000], got {args.rate:g}")
+    for option, value in (("--delay", args.delay), ("--wait-subscribers", args.wait_subscribers)):
+        if value > 3600.0:
+            raise InputError(f"{option} must be at most 3600 s, got {value:g}")
     from hoist_estimator.ros.bag_player import BagPlayer  # rclpy only when the command runs
 
     player = BagPlayer(

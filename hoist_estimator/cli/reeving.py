@@ -10,6 +10,9 @@ import numpy as np
 
 from hoist_estimator.errors import InputError
 
+#: Longest run of the model [s] (at the default 2 ms step: 1.8 million steps).
+MAX_MODEL_TIME_S = 3600.0
+
 NAME = "reeving"
 HELP = "hoist or lower a static load on the reeving model; fall forces and the pin step"
 DESCRIPTION = """\
@@ -61,30 +64,48 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--crane", default=None, help="crane of the config (default: the first)")
     p.add_argument("--time-step", type=float, default=0.002, metavar="S",
                    help="model time step [s] (default 0.002)")
-    p.add_argument("--plot", default=None, metavar="PNG", help="write a figure of the run")
+    p.add_argument("--plot", default=None, metavar="PNG",
+                   help="write a figure of the run (a PNG file)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --plot (only if it is a PNG)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
 
 
 def run(args: argparse.Namespace) -> int:
-    from hoist_estimator.io.config import load_config
+    from hoist_estimator.io.config import MAX_FALLS, MAX_LENGTH_M, MAX_MASS_T, load_config
+    from hoist_estimator.io.outputs import check_file_output
     from hoist_estimator.models import (crane_config, friction_parameters,
                                         parse_reeving_name, reeving_geometry, reeving_model)
     from hoist_estimator.physics.sheave_chain import SolverSettings, payout_ramp_m
     from hoist_estimator.physics.statics import equivalent_stiffness_N_per_m
 
-    for name, value, lo in (("--load-t", args.load_t, 0.0), ("--payout", args.payout, 0.0),
-                            ("--hold", args.hold, 0.0)):
-        if not (math.isfinite(value) and value >= lo):
-            raise InputError(f"{name} must be a finite number >= {lo:g}, got {value}")
-    if not (math.isfinite(args.speed) and args.speed > 0):
-        raise InputError(f"--speed must be > 0 m/s, got {args.speed}")
-    if not (math.isfinite(args.time_step) and 0 < args.time_step <= 0.05):
-        raise InputError(f"--time-step must lie in (0, 0.05] s, got {args.time_step}")
+    for name, value, lo, hi in (("--load-t", args.load_t, 0.0, MAX_MASS_T),
+                                ("--payout", args.payout, 0.0, MAX_LENGTH_M),
+                                ("--hold", args.hold, 0.0, MAX_MODEL_TIME_S)):
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise InputError(f"{name} must be a finite number in [{lo:g}, {hi:g}], got {value}")
+    if not (math.isfinite(args.speed) and 0 < args.speed <= 5.0):
+        raise InputError(f"--speed must lie in (0, 5] m/s, got {args.speed}")
+    if not (math.isfinite(args.time_step) and 1e-5 <= args.time_step <= 0.05):
+        raise InputError(f"--time-step must lie in [1e-05, 0.05] s, got {args.time_step}")
+    if args.hoist_length is not None and not (
+            math.isfinite(args.hoist_length) and 0 < args.hoist_length <= MAX_LENGTH_M):
+        raise InputError(f"--hoist-length must lie in (0, {MAX_LENGTH_M:g}] m, "
+                         f"got {args.hoist_length}")
+    model_time_s = 1.0 + args.hold + (args.payout / args.speed if args.operation != "none"
+                                      else 0.0)
+    if model_time_s > MAX_MODEL_TIME_S:
+        raise InputError(f"the run would last {model_time_s:.0f} s of model time (at most "
+                         f"{MAX_MODEL_TIME_S:g} s): shorten --payout / --speed or --hold")
+    if args.plot is not None:
+        check_file_output(args.plot, overwrite=args.overwrite, inputs=[args.config])
 
     cfg = load_config(args.config)
     crane_name, crane = crane_config(cfg, args.crane)
     arrangement, falls = (parse_reeving_name(args.reeving, crane.reeving.falls)
                           if args.reeving else (crane.reeving.arrangement, crane.reeving.falls))
+    if falls > MAX_FALLS:
+        raise InputError(f"--reeving {args.reeving}: at most {MAX_FALLS} falls, got {falls}")
     try:
         geom = reeving_geometry(crane, arrangement=arrangement, falls=falls,
                                 hoist_length_m=args.hoist_length)
@@ -96,7 +117,11 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(str(err)) from err
 
     load_kg = args.load_t * 1000.0
-    model.settle_static(load_kg)
+    try:
+        model.settle_static(load_kg)
+    except RuntimeError as err:  # the static Newton iteration found no equilibrium
+        raise InputError(f"no static equilibrium of {args.load_t:g} t on this reeving "
+                         f"({err})") from None
     weight = model.suspended_mass_kg * cfg.gravity_m_per_s2
     k_eq = equivalent_stiffness_N_per_m(topo, cfg.wire.ea_N)
     z0 = model.block_z_m

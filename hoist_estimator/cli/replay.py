@@ -16,11 +16,18 @@ print a summary. When the bag holds simulator truth (/truth/crane/<c>/hook_load)
 adds the errors of the estimate and of the PLC-style reading against it (the estimator never
 reads the truth). Deterministic: the same bag gives the same estimates.
 
+The bag must hold the lift's cranes and no others: the config's first two (a dual lift), or
+those given with --cranes (e.g. --cranes ps for a single lift of the config's load on ps).
+--out must not be the input bag nor lie inside it; with --overwrite an existing --out is
+replaced only if it is a bag folder, an existing --plot only if it is a PNG. Every check runs
+before the replay; the figure and the bag are written together or not at all.
+
 --live: publish the bag's sensor topics onto DDS at their recorded timing (x --rate) for a
 running node (`hoist-estimator node`), like `hoist-estimator play`.
 
 examples:
-  hoist-estimator replay lift_bag --out lift_estimates.mcap
+  hoist-estimator replay lift_bag --out lift_estimates
+  hoist-estimator replay ps_bag --cranes ps --out ps_estimates --overwrite
   hoist-estimator replay lift_bag --json
   hoist-estimator replay lift_bag --plot lift.png
   hoist-estimator replay lift_bag --live --rate 2
@@ -32,17 +39,24 @@ JSON: {"bag", "duration_s", "ticks", "wall_s", "real_time_factor", "alarms": [..
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from hoist_estimator.cli._checks import add_cranes_argument
+
     p.add_argument("bag", metavar="BAG", help="rosbag2 folder, .mcap or .db3 file")
     p.add_argument("--out", default=None, metavar="OUT",
-                   help="write estimates and alarms to this bag (mcap; a folder)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+                   help="write estimates and alarms to this bag (mcap; a folder; not the "
+                        "input bag nor inside it)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --out (only if it is a bag) and --plot (only if "
+                        "it is a PNG)")
     p.add_argument("--config", default=None, metavar="YAML",
                    help="configuration file (default: config/thialf_dual_4x20.yaml)")
     p.add_argument("--plant", choices=("coupled", "reeving"), default="coupled",
                    help="model run beside the crane: coupled (vessel motion imposed, default) "
                         "or reeving (each crane's reeving alone, vessel at rest)")
     p.add_argument("--plot", default=None, metavar="PNG",
-                   help="write a figure of the lift (truth, PLC reading, estimate)")
+                   help="write a figure of the lift (truth, PLC reading, estimate) as a PNG "
+                        "file")
+    add_cranes_argument(p)
     p.add_argument("--live", action="store_true",
                    help="publish the sensor topics onto DDS instead (for a running node)")
     p.add_argument("--rate", type=float, default=1.0, metavar="R",
@@ -54,24 +68,37 @@ def run(args: argparse.Namespace) -> int:
     from hoist_estimator.errors import InputError
 
     if args.live:
-        if not (math.isfinite(args.rate) and args.rate > 0):
-            raise InputError(f"--rate must be > 0, got {args.rate}")
+        if not (math.isfinite(args.rate) and 0.01 <= args.rate <= 1000.0):
+            raise InputError(f"--rate must be a finite number in [0.01, 1000], got {args.rate}")
+        for option, value in (("--out", args.out), ("--plot", args.plot),
+                              ("--cranes", args.cranes)):
+            if value is not None:
+                raise InputError(f"{option} applies to the offline replay, not to --live")
         from hoist_estimator.cli.play import run as play_run
         ns = argparse.Namespace(bag=args.bag, rate=args.rate, topics=None, clock=False,
                                 loop=False, delay=0.0, wait_subscribers=5.0, json=args.json)
         return play_run(ns)
     import time
 
+    from hoist_estimator.cli._checks import check_lift_matches_bag, check_pins, lift_cranes
     from hoist_estimator.estimation.coupled_plant import make_plant
     from hoist_estimator.estimation.replay import replay, truth_errors
     from hoist_estimator.io.config import load_config
+    from hoist_estimator.io.outputs import check_bag_output, check_file_output
     from hoist_estimator.io.recording_bag import read_recording
 
+    # every check before anything runs or is written
+    if args.out is not None:
+        check_bag_output(args.out, overwrite=args.overwrite, inputs=[args.bag, args.config])
+    if args.plot is not None:
+        check_file_output(args.plot, overwrite=args.overwrite,
+                          inputs=[args.bag, args.config, args.out])
     cfg = load_config(args.config)
+    cranes = lift_cranes(cfg, args.cranes)
     full = read_recording(args.bag, include_truth=True)
     rec = full.without_truth()  # the estimator never sees /truth
-    if args.out:
-        _check_out(args.out, args.overwrite)
+    check_lift_matches_bag(rec, cfg, cranes, args.bag, args.cranes is not None)
+    check_pins(rec, cfg, cranes, args.bag)
     tty = sys.stderr.isatty() and not args.json
 
     def progress(frac: float) -> None:
@@ -79,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"\r  replaying {100 * frac:5.1f} %", end="", file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    cranes = [c for c in rec.cranes if c in cfg.cranes]
+    cranes = [c for c in cfg.cranes if c in cranes]  # the model's order is the config's
     result = replay(cfg, rec, plant=make_plant(cfg, cranes, args.plant), progress=progress)
     wall = time.perf_counter() - t0
     if tty:
@@ -102,10 +129,7 @@ def run(args: argparse.Namespace) -> int:
             "plc_load_mean_t": float(_nanmean(est["plc_load_N"]) / g / 1000.0),
             "errors": errors.get(crane, {}),
         }
-    if args.out:
-        _write_estimates(args.out, result, rec.t0_ns, args.overwrite)
-    if args.plot:
-        _plot(args.plot, result, truth, g)
+    _write_outputs(args, result, rec.t0_ns, truth, g)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
         print()
@@ -120,12 +144,26 @@ def _nanmean(x):
     return float(x.mean()) if x.size else float("nan")
 
 
-def _check_out(path: str, overwrite: bool) -> None:
+def _write_outputs(args: argparse.Namespace, result, t0_ns: int, truth, g: float) -> None:
+    """The figure into a marked temporary file first, then the bag (atomic), then the figure
+    renamed into place: a failure of either leaves neither written."""
     import os
+    from pathlib import Path
 
-    from hoist_estimator.errors import InputError
-    if os.path.exists(path) and not overwrite:
-        raise InputError(f"{path} exists; use --overwrite to replace it")
+    from hoist_estimator.io.outputs import make_staging, remove_staging
+
+    staging = None
+    try:
+        if args.plot:
+            target = Path(args.plot)
+            staging = make_staging(target.parent, target.name, ".plot")
+            _plot(staging / target.name, result, truth, g)
+        if args.out:
+            _write_estimates(args.out, result, t0_ns, args.overwrite)
+        if staging is not None:
+            os.replace(staging / Path(args.plot).name, args.plot)
+    finally:
+        remove_staging(staging)
 
 
 def _write_estimates(path: str, result, t0_ns: int, overwrite: bool) -> None:

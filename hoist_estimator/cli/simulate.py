@@ -4,7 +4,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 
@@ -79,7 +78,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "file)")
     p.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap",
                    help="bag storage plugin (default mcap)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing bag")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing bag (only a bag folder: nothing else is replaced)")
     p.add_argument("--config", default=None, metavar="YAML",
                    help="configuration file (default: config/thialf_dual_4x20.yaml)")
     p.add_argument("--json", action="store_true", help="print a summary as JSON")
@@ -96,6 +96,7 @@ def _check(name: str, value: float, lo: float, hi: float = math.inf) -> None:
 def run(args: argparse.Namespace) -> int:
     from hoist_estimator.errors import InputError
     from hoist_estimator.io.bags import open_bag
+    from hoist_estimator.io.outputs import check_bag_output
     from hoist_estimator.io.config import load_config
     from hoist_estimator.io.recording_bag import write_recording
     from hoist_estimator.models import parse_cranes, parse_effects
@@ -106,10 +107,11 @@ def run(args: argparse.Namespace) -> int:
     _check("--gamma", args.gamma, 1.0, 10.0)
     _check("--heading", args.heading, -360.0, 360.0)
     _check("--duration", args.duration, 1.0, 6 * 3600.0)
+    if not 0 <= args.seed < 2**63:
+        raise InputError(f"--seed must be an integer in [0, 2^63), got {args.seed}")
     if args.scenario == "full_lift" and args.duration < 120.0:
         raise InputError(f"--duration must be >= 120 s for full_lift, got {args.duration:g}")
-    if (os.path.exists(args.out) or os.path.islink(args.out)) and not args.overwrite:
-        raise InputError(f"{args.out} exists already (use --overwrite to replace it)")
+    check_bag_output(args.out, overwrite=args.overwrite, inputs=[args.config])
     cfg = parse_effects(load_config(args.config), args.effects)
     cranes = parse_cranes(cfg, args.cranes)
     sea = SeaState(args.hs, args.tp, args.gamma, math.radians(args.heading))
