@@ -331,6 +331,27 @@ BAD_CASES = [
     ("dyn_pendulum_zeta", "dynamics.pendulum_damping_ratio", 2.0, None, "[0, 1)"),
     ("dyn_missing", "dynamics", DELETE, None, "missing key"),
     ("boom_wire_arm", "effects.boom_flexibility.boom_wire_arm_m", 0.0, None, "must be > 0"),
+    # plausibility: unit slips and values that would make a model run for ever
+    ("falls_huge", "cranes.ps.reeving.falls", 8 * 10**23, None, "must be <= 160"),
+    ("falls_above_bound", "cranes.sb.reeving.falls", 164, None, "4 x 40 parts per winch"),
+    ("load_in_kg", "load.mass_t", 6.0e6, None, "must be <= 50000 t (tonnes: is it in kg?)"),
+    ("rigging_in_kg", "load.rigging_mass_t", 150000.0, None, "is it in kg?"),
+    ("capacity_in_kg", "cranes.ps.rated_capacity_t", 7.1e6, None, "is it in kg?"),
+    ("load_beyond_capacity", "load.mass_t", 30000.0, None,
+     "exceed twice the cranes' rated capacity together (14200 t"),
+    ("segments_many", "cranes.ps.reeving.serial_lengths_m.LF", [1.0] * 51, None,
+     "at most 50 segment lengths, got 51"),
+    ("segment_km", "cranes.ps.reeving.serial_lengths_m.LF[0]", 27500.0, None, "<= 1000 m"),
+    ("hoist_length_mm", "cranes.sb.reeving.hoist_length_m", 60000.0, None, "<= 1000 m"),
+    ("pin_rate_huge", "cranes.ps.pins.rate_hz", 1.0e6, None, "must be <= 1000 Hz"),
+    ("mru_rate_huge", "mru.rate_hz", 1.0e5, None, "must be <= 1000 Hz"),
+    ("reeving_step_tiny", "dynamics.reeving_time_step_s", 1.0e-9, None, "must be >= 1e-05 s"),
+    ("time_step_tiny", "dynamics.time_step_s", 1.0e-7, None, "must be >= 0.0001 s"),
+    ("mu_above_1", "effects.sheave_friction.mu_stat", 5.0, None, "friction factor"),
+    ("boom_parts_huge", "effects.boom_flexibility.boom_wire_parts", 10**9, None, "<= 200"),
+    ("offset_huge", "cranes.ps.reeving.boom_segment_offset_x_m", -1.0e6, None, "within +-1000"),
+    ("hinge_huge", "cranes.ps.boom.hinge_m[2]", 3.0e4, None, "within +-1000"),
+    ("latch_hour", "alarms.latch_time_s", 1.0e5, None, "must be <= 3600 s"),
 ]
 
 
@@ -351,6 +372,30 @@ def test_bad_config_is_rejected_with_key_path(
     with pytest.raises(ConfigError) as info:
         load_config(file)
     _assert_one_line_error(info.value, str(file), expected_path, fragment)
+
+
+@pytest.mark.parametrize(("key", "value"), [
+    ("cranes.ps.reeving.falls", 8 * 10**23),   # hung the reeving model
+    ("load.mass_t", 6.0e6),                     # a load in kg: no static equilibrium
+])
+def test_cli_refuses_implausible_config_in_one_line(default_dict: dict, tmp_path, key, value,
+                                                    capsys) -> None:
+    from hoist_estimator.cli import main
+
+    _mutate(default_dict, key, value)
+    file = _write(tmp_path, default_dict)
+    for argv in (["modes"], ["reeving", "--load-t", "3000"]):
+        assert main([*argv, "--config", str(file)]) == 1
+        err = capsys.readouterr().err.strip()
+        assert "\n" not in err and f"{file}: {key}: must be <= " in err, err
+
+
+def test_plausibility_bounds_keep_edge_values(default_dict: dict) -> None:
+    config_from_dict(default_dict)
+    _mutate(default_dict, "load.mass_t", 14000.0)  # twice the dual lift, still plausible
+    _mutate(default_dict, "cranes.ps.reeving.falls", 160)
+    _mutate(default_dict, "dynamics.reeving_time_step_s", 1.0e-5)
+    config_from_dict(default_dict)
 
 
 def test_bad_config_kinds_are_many() -> None:
