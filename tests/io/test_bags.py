@@ -11,7 +11,9 @@ import json
 import math
 import os
 import shutil
+import socket
 import sqlite3
+import subprocess
 import sys
 from pathlib import Path
 
@@ -523,3 +525,113 @@ def test_writer_rejects_misuse(tmp_path):
             assert needle in _one_line(err)
         bag.write("/crane/ps/load_pin", 1, pin)
     assert open_bag(tmp_path / "bag").message_count == 1
+
+
+# --------------------------------------------------------------------------------------------
+# the writer replaces only a bag
+
+
+def test_overwrite_refuses_what_is_not_a_bag(bags, tmp_path):
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("mine")
+    file = tmp_path / "file.mcap"
+    file.write_bytes(b"mine")
+    extra = tmp_path / "bag_plus"
+    shutil.copytree(bags["mcap"][0], extra)
+    (extra / "notes.txt").write_text("mine")
+    before = _tree(tmp_path)
+    for target, needle in ((folder, "without metadata.yaml"), (file, "is a file"),
+                           (extra, "notes.txt")):
+        with pytest.raises(BagError) as err:
+            BagWriter(target, overwrite=True)
+        assert needle in _one_line(err) and "only a bag" in str(err.value)
+    assert _tree(tmp_path) == before
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["bag_plus", "file.mcap", "folder"]
+
+
+# --------------------------------------------------------------------------------------------
+# compressed bags: rosbag2 file and message compression, MCAP chunk compression (rosbags'
+# writer makes them); decompression is bounded
+
+
+def _compressed_bag(path: Path, mode: str, payload: bytes | None = None,
+                    storage: str = "mcap") -> None:
+    """A bag written by rosbags' Writer with compression ``mode`` (file, message, storage):
+    the test's ten LoadPin messages, or one message whose raw CDR is ``payload``."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+
+    ts = build_typestore()
+    writer = Writer(path, version=9, storage_plugin=StoragePlugin[storage.upper()])
+    writer.set_compression(CompressionMode[mode.upper()], CompressionFormat.ZSTD)
+    with writer:
+        conn = writer.add_connection("/crane/ps/load_pin", "hoist_estimator/msg/LoadPin",
+                                     typestore=ts)
+        if payload is not None:
+            writer.write(conn, T0_NS, payload)
+            return
+        for i in range(10):
+            msg = make_message(ts, "LoadPin", T0_NS + i, crane="ps", sensor_id=1,
+                               pin_force=1.0e6 + i)
+            writer.write(conn, T0_NS + i, ts.serialize_cdr(msg, msg.__msgtype__))
+
+
+def _unpacked(tmp: Path) -> list[str]:
+    return sorted(p.name for p in tmp.iterdir() if p.name.startswith(".hoist_estimator-bag."))
+
+
+@pytest.mark.parametrize("mode", ["file", "message", "storage"])
+def test_compressed_bags_read_back(tmp_path, monkeypatch, mode):
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr("tempfile.tempdir", str(tmp))  # where an unpacked copy would go
+    path = tmp_path / "bag"
+    _compressed_bag(path, mode)
+    before = _tree(path)
+    assert open_bag(path).message_count == 10
+    forces = [msg.pin_force for _, _, msg in read_messages(path)]
+    assert forces == [1.0e6 + i for i in range(10)]
+    assert _tree(path) == before and _unpacked(tmp) == []
+
+
+@pytest.mark.parametrize("mode, size", [
+    ("file", 80 * 2**20),     # beyond 64 MiB + 200 x the compressed file
+    ("message", 8 * 2**20),   # beyond 1 MiB + 200 x the compressed message
+    ("storage", 8 * 2**20),   # an MCAP chunk: the same bound
+])
+def test_decompression_bomb_is_refused(tmp_path, monkeypatch, mode, size):
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr("tempfile.tempdir", str(tmp))
+    path = tmp_path / "bomb"
+    _compressed_bag(path, mode, payload=bytes(size))
+    stored = sum(p.stat().st_size for p in path.iterdir())
+    assert stored < size / 1000  # zeros compress by more than 1000 x
+    for read in (lambda: open_bag(path), lambda: list(read_messages(path))):
+        with pytest.raises(BagError) as err:
+            read()
+        text = _one_line(err)
+        assert str(path) in text and "decompression bomb" in text, text
+    assert _unpacked(tmp) == []  # nothing left in the temporary folder
+
+
+def test_unpacked_copy_of_a_killed_run_is_removed(tmp_path, monkeypatch):
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr("tempfile.tempdir", str(tmp))
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    pid = int(dead.stdout)
+    left = tmp / f".hoist_estimator-bag.{pid}.x1.unpacked"
+    left.mkdir()
+    (left / ".hoist_estimator_staging").write_text(json.dumps(
+        {"pid": pid, "host": socket.gethostname()}))
+    (left / "big.mcap").write_bytes(b"\0" * 1000)
+    alive = tmp / f".hoist_estimator-bag.{os.getppid()}.x2.unpacked"  # a running process's
+    alive.mkdir()
+    (alive / ".hoist_estimator_staging").write_text(json.dumps(
+        {"pid": os.getppid(), "host": socket.gethostname()}))
+    path = tmp_path / "bag"
+    _compressed_bag(path, "file")
+    assert open_bag(path).message_count == 10
+    assert _unpacked(tmp) == [alive.name]
