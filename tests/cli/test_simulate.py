@@ -198,10 +198,19 @@ def test_existing_output_needs_overwrite(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "exists already" in err and err.count("\n") == 1
     assert (out / "keep.txt").read_text() == "mine"
+    # --overwrite replaces only a bag: a folder of the user's is kept
     assert main(["simulate", "--out", str(out), "--duration", "5", "--overwrite",
+                 "--hs", "0"]) == 1
+    err = capsys.readouterr().err
+    assert "replaces only a bag" in err and err.count("\n") == 1
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+    assert (out / "keep.txt").read_text() == "mine"
+    bag = tmp_path / "bag2"
+    assert main(["simulate", "--out", str(bag), "--duration", "2", "--hs", "0"]) == 0
+    assert main(["simulate", "--out", str(bag), "--duration", "5", "--overwrite",
                  "--hs", "0"]) == 0
-    assert not (out / "keep.txt").exists()
-    assert read_recording(out).cranes == ["ps", "sb"]
+    rec = read_recording(bag)
+    assert rec.cranes == ["ps", "sb"] and rec.pins[0].t_s[-1] > 4.0
     assert capsys.readouterr().err == ""             # no progress when stderr is not a terminal
 
 
