@@ -23,7 +23,7 @@ SITE := $(VENV)/lib/python3.11/site-packages
 STAMP := $(VENV)/.hoist_estimator_setup
 PYTEST_ARGS ?=
 
-.PHONY: setup test demo bench clean distclean
+.PHONY: setup browser test demo bench clean distclean
 
 setup: $(STAMP)
 
@@ -53,7 +53,15 @@ $(STAMP): requirements.txt setup.py CMakeLists.txt package.xml $(wildcard msg/*.
 	@$(PY) -c 'import rclpy, hoist_estimator.msg as m, hoist_estimator.cli; m.HookLoadEstimate(); print("setup ok: rclpy + hoist_estimator.msg import")'
 	@touch $(STAMP)
 
-test: setup
+# Debian's chromium for the browser tests of `hoist-estimator view` (tests/view): apt-get
+# installs it when missing and we are root (as on CI); otherwise a note, and the browser
+# tests are skipped with that reason (under CI=true they fail instead).
+browser:
+	@command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] \
+	  && { apt-get update -q && apt-get install -y -q chromium; } \
+	  || echo "note: chromium missing; as root: apt-get install chromium (browser tests skip)"; }
+
+test: setup browser
 	$(PY) -m pytest $(PYTEST_ARGS)
 
 DEMO_BAG ?= data/sample_lift
