@@ -31,6 +31,7 @@ SUBCOMMANDS = (
     "simulate",
     "modes",
     "diagnose",
+    "view",
 )
 
 PROG = "hoist-estimator"
