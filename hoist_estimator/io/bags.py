@@ -455,7 +455,7 @@ MAX_DECOMPRESSION_RATIO = 200
 DECOMPRESSION_SLACK_BYTES = 64 * 2**20
 
 #: The same floor for a single compressed message or MCAP chunk.
-_PIECE_SLACK_BYTES = 2**20
+_PIECE_SLACK_BYTES = 8 * 2**20
 
 try:  # Python 3.14 has compression.zstd; rosbags pulls in backports.zstd before that
     from compression import zstd as _zstd  # type: ignore[import-not-found]

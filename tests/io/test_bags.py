@@ -596,8 +596,8 @@ def test_compressed_bags_read_back(tmp_path, monkeypatch, mode):
 
 @pytest.mark.parametrize("mode, size", [
     ("file", 80 * 2**20),     # beyond 64 MiB + 200 x the compressed file
-    ("message", 8 * 2**20),   # beyond 1 MiB + 200 x the compressed message
-    ("storage", 8 * 2**20),   # an MCAP chunk: the same bound
+    ("message", 16 * 2**20),  # beyond 8 MiB + 200 x the compressed message
+    ("storage", 16 * 2**20),  # an MCAP chunk: the same bound
 ])
 def test_decompression_bomb_is_refused(tmp_path, monkeypatch, mode, size):
     tmp = tmp_path / "tmp"
