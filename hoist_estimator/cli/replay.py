@@ -152,12 +152,18 @@ def _write_outputs(args: argparse.Namespace, result, t0_ns: int, truth, g: float
 
     from hoist_estimator.io.outputs import make_staging, remove_staging
 
+    from hoist_estimator.errors import InputError
+
     staging = None
     try:
         if args.plot:
             target = Path(args.plot)
-            staging = make_staging(target.parent, target.name, ".plot")
-            _plot(staging / target.name, result, truth, g)
+            try:
+                staging = make_staging(target.parent, target.name, ".plot")
+                _plot(staging / target.name, result, truth, g)
+            except OSError as err:
+                raise InputError(f"--plot {args.plot}: cannot write it "
+                                 f"({err.strerror or err})") from None
         if args.out:
             _write_estimates(args.out, result, t0_ns, args.overwrite)
         if staging is not None:

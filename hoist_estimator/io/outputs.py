@@ -90,6 +90,13 @@ def check_writable_parent(out: str | os.PathLike[str], option: str) -> None:
         parent = parent.parent
     if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(f"{option} {out}: cannot create it in {parent} (not a writable folder)")
+    try:  # access() says yes to root on a read-only mount; nothing is written to find out
+        read_only = bool(os.statvfs(parent).f_flag & os.ST_RDONLY)
+    except (OSError, AttributeError):
+        read_only = False
+    if read_only:
+        raise InputError(f"{option} {out}: cannot create it in {parent} (a read-only file "
+                         "system)")
 
 
 def bag_folder_problem(path: str | os.PathLike[str]) -> str | None:

@@ -265,3 +265,11 @@ def test_unusable_pins_are_one_line(variants, tmp_path, capsys, name, needle, co
     argv = [command, path] if command == "calibrate" else [command, path, "--cranes", "ps"]
     line = _refused(capsys, argv, path)
     assert needle in line and "crane ps" in line, line
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux /proc (no files)")
+def test_plot_that_cannot_be_written_leaves_no_bag(bag, tmp_path, capsys):
+    out = tmp_path / "est"
+    _refused(capsys, ["replay", bag, "--cranes", "ps", "--out", out, "--plot",
+                      "/proc/hoist_estimator_lift.png"], tmp_path)
+    assert not out.exists() and sorted(tmp_path.iterdir()) == []
