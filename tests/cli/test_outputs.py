@@ -15,8 +15,10 @@ as a real process.
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -121,8 +123,17 @@ def test_report_never_empties_a_users_folder(bag, tmp_path, capsys):
 def test_report_replaces_only_its_own_report(bag, tmp_path, capsys):
     report = tmp_path / "report"
     report.mkdir()  # an empty folder takes a report
+    # what a killed run leaves: its staging folder, marked with its (now gone) process id
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    left = tmp_path / f".report.{int(dead.stdout)}.k1ll.tmp"
+    left.mkdir()
+    (left / ".hoist_estimator_staging").write_text(json.dumps(
+        {"pid": int(dead.stdout), "host": socket.gethostname()}))
+    (left / "traces.png").write_bytes(PNG_MAGIC)
     argv = ["diagnose", str(bag), "--cranes", "ps", "--settle", "0", "--report", str(report)]
     assert main(argv) == 0
+    assert not left.exists()
     capsys.readouterr()
     names = {p.name for p in report.iterdir()}
     assert {"report.md", "diagnosis.json", ".hoist_estimator_report"} <= names
