@@ -16,11 +16,11 @@ their text and time; the status of every /diagnostics entry. The page updates --
 times a second through server-sent events, and shows a STALE banner when a crane's estimate
 is older than --stale-after seconds (or the page has lost the server).
 
-Everything is served from the package (no internet needed) and the page cannot change anything
-in the node. The server binds to 127.0.0.1 unless --bind says otherwise: --bind 0.0.0.0 puts
-the page on the vessel network. --foxglove PORT also starts a Foxglove WebSocket server with
-the same topics (CDR messages with ros2msg schemas; open it in Foxglove with
-config/foxglove_layout.json). Ctrl-C stops it.
+Everything is served from the package (no internet needed); the page is read-only: it
+cannot change anything in the node. The server binds to 127.0.0.1 unless --bind says
+otherwise (--bind 0.0.0.0 puts it on the vessel network). --foxglove PORT also starts a
+Foxglove WebSocket server with the same topics (CDR messages with ros2msg schemas; open it
+in Foxglove with config/foxglove_layout.json). Ctrl-C stops it.
 
 examples:
   hoist-estimator view                          # http://127.0.0.1:8088/

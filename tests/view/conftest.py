@@ -64,6 +64,19 @@ class Lines:
             self._q.put(line)
         self._q.put(None)
 
+    def drain(self) -> list[str]:
+        """The lines read so far and not yet taken (without waiting)."""
+        out = []
+        while True:
+            try:
+                line = self._q.get_nowait()
+            except queue.Empty:
+                return out
+            if line is None:
+                self._q.put(None)
+                return out
+            out.append(line)
+
     def next(self, timeout: float = 30.0) -> str:
         try:
             line = self._q.get(timeout=timeout)

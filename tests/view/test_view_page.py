@@ -24,7 +24,7 @@ from .conftest import Feed, cpu_share, require_chromium, start_view, stop
 
 CFG = load_config()
 T_PER_N = 1.0 / (1000.0 * CFG.gravity_m_per_s2)
-CPU_WINDOW_S = 4.0
+CPU_WINDOW_S = 3.0
 
 
 class Live:
