@@ -31,5 +31,20 @@
     # [ADVANCED] History depth of the best-effort sensor subscriptions [messages], 1-100000;
     # 100 holds 1 s of inputs, so a short pause of the node loses none.
     input_queue_depth: 100
+    # Learned crane parameters (YAML) to start the friction learner from: written by
+    # `hoist-estimator calibrate --params-out`, `replay --params-out`, or a node's state_file.
+    # Empty: start from the config's friction (learned again from the first operations).
+    params_file: ""
+    # Where the node keeps its state: static loads, the crane's friction state, the learned
+    # friction and the active alarms. Written atomically every state_period_s and at shutdown;
+    # read at start: after a crash or restart the node resumes from it (estimates flagged
+    # STATUS_REINITIALIZING for the first seconds, alarms re-published). It is a parameters
+    # file too. Empty: no state kept. E.g. /var/lib/hoist_estimator/ps_sb.state.yaml
+    state_file: ""
+    # Period of the state file's writes [s], 0.1-3600.
+    state_period_s: 2.0
+    # [ADVANCED] A state file older than this is not resumed (the load may have changed while
+    # the node was down); its learned parameters are still used [s], 0-1e7.
+    state_max_age_s: 600.0
     # Standard: take time from /clock (bag replay with --clock).
     use_sim_time: false

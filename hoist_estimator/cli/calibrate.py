@@ -16,12 +16,15 @@ direction, as in the thesis's Tables 3.2-3.3. Then replay the operations through
 model and fit the sheave friction factors (mu_kin, with mu_stat / mu_kin kept at the
 config's ratio) that reproduce the measured steps.
 
-Only what a vessel records is used (never /truth topics).
+Only what a vessel records is used (never /truth topics). --params-out writes the fitted
+friction as a learned-parameters file (YAML) that `replay --params` and the node's
+params_file start from.
 
 examples:
   hoist-estimator calibrate lift.mcap
   hoist-estimator calibrate lift_bag/ --crane ps --json
   hoist-estimator calibrate lift_bag/ --no-fit          # correction factors only (fast)
+  hoist-estimator calibrate lift_bag/ --params-out crane.params.yaml
 
 JSON: {"bag", "cranes": {<crane>: {"operations": [{kind, t_start_s, t_end_s, payout_m}],
 "correction_factors": [{sensor_id, direction, C_f, std, count, step_percent}],
@@ -38,6 +41,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="calibrate only this crane (repeatable; default: every crane in the bag)")
     p.add_argument("--no-fit", action="store_true",
                    help="skip the friction fit (correction factors only)")
+    p.add_argument("--params-out", default=None, metavar="YAML",
+                   help="write the fitted friction as a learned-parameters file (for replay "
+                        "--params and the node's params_file)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --params-out (only a parameters file)")
     p.add_argument("--json", action="store_true", help="print the results as JSON")
 
 
@@ -48,6 +56,12 @@ def run(args: argparse.Namespace) -> int:
     from hoist_estimator.io.config import load_config
     from hoist_estimator.io.recording_bag import read_recording
 
+    from hoist_estimator.cli.replay import check_params_out
+
+    if args.params_out is not None:
+        if args.no_fit:
+            raise InputError("--params-out needs the friction fit: drop --no-fit")
+        check_params_out(args.params_out, args.overwrite, [args.bag, args.config])
     cfg = load_config(args.config)
     rec = read_recording(args.bag)
     cranes = list(dict.fromkeys(args.crane)) if args.crane else [
@@ -75,8 +89,10 @@ def run(args: argparse.Namespace) -> int:
             print(f"\r  fitting {line}   ", end="", file=sys.stderr, flush=True)
 
     out = {"bag": str(args.bag), "cranes": {}}
+    calibrations = []
     for crane in cranes:
         cal = calibrate_crane(cfg, rec, crane, fit=not args.no_fit, progress=progress)
+        calibrations.append(cal)
         if tty:
             print(file=sys.stderr)
         out["cranes"][crane] = {
@@ -95,11 +111,23 @@ def run(args: argparse.Namespace) -> int:
             "rms_step_misfit_percent": (None if math.isnan(cal.rms_step_misfit_percent)
                                         else cal.rms_step_misfit_percent),
         }
+    if args.params_out is not None:
+        from hoist_estimator.estimation.crane_parameters import save_parameters
+        from hoist_estimator.estimation.friction_fit import calibration_parameters
+
+        params = calibration_parameters(calibrations)
+        if not params.friction:
+            raise InputError(f"{args.bag}: no crane's friction could be fitted; "
+                             f"{args.params_out} not written")
+        save_parameters(args.params_out, params)
+        out["params_out"] = str(args.params_out)
     if args.json:
         json.dump(_json_ready(out), sys.stdout, indent=2, allow_nan=False)
         print()
     else:
         _print(out)
+        if args.params_out is not None:
+            print(f"learned parameters written to {args.params_out}")
     return 0
 
 

@@ -22,6 +22,10 @@ those given with --cranes (e.g. --cranes ps for a single lift of the config's lo
 replaced only if it is a bag folder, an existing --plot only if it is a PNG. Every check runs
 before the replay; the figure and the bag are written together or not at all.
 
+The estimator learns each crane's sheave friction from its operations (the summary shows it).
+--params starts it from a learned-parameters file (from `calibrate --params-out`, an earlier
+`replay --params-out`, or a node's state file); --params-out writes what it learned.
+
 --live: publish the bag's sensor topics onto DDS at their recorded timing (x --rate) for a
 running node (`hoist-estimator node`), like `hoist-estimator play`.
 
@@ -30,12 +34,29 @@ examples:
   hoist-estimator replay ps_bag --cranes ps --out ps_estimates --overwrite
   hoist-estimator replay lift_bag --json
   hoist-estimator replay lift_bag --plot lift.png
+  hoist-estimator replay lift_bag --params ps.yaml --params-out ps.yaml --overwrite
   hoist-estimator replay lift_bag --live --rate 2
 
 JSON: {"bag", "duration_s", "ticks", "wall_s", "real_time_factor", "alarms": [...],
 "cranes": {<crane>: {"static_load_t" (final), "hook_load_mean_t", "plc_load_mean_t",
-"errors": {hook_load_rms_percent, plc_load_rms_percent, static_load_rms_N, ...} (with truth)}}}
+"errors": {hook_load_rms_percent, plc_load_rms_percent, static_load_rms_N, ...} (with truth),
+"friction": {mu_kin, mu_stat, scale (x the config's), scale_sigma_percent, state, operations,
+load_changes}}}}
 """
+
+#: First line of a learned-parameters file (what --overwrite may replace).
+PARAMS_MAGIC = b"# hoist_estimator learned crane parameters"
+
+
+def check_params_out(path: str, overwrite: bool, inputs) -> None:
+    """Check a --params-out before anything runs: not an input, a file name in a writable
+    place; an existing file is replaced only with ``overwrite`` and only if it is a
+    parameters file. (Writing it over the --params it started from is allowed: that is how
+    a crane's file is kept up to date.)"""
+    from hoist_estimator.io.outputs import check_file_output
+
+    check_file_output(path, overwrite=overwrite, inputs=inputs, option="--params-out",
+                      magic=PARAMS_MAGIC, kind="learned-parameters file")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -56,6 +77,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plot", default=None, metavar="PNG",
                    help="write a figure of the lift (truth, PLC reading, estimate) as a PNG "
                         "file")
+    p.add_argument("--params", default=None, metavar="YAML",
+                   help="start the friction learner from this learned-parameters file "
+                        "(calibrate --params-out, replay --params-out, a node's state file)")
+    p.add_argument("--params-out", default=None, metavar="YAML",
+                   help="write what the estimator learned (its friction) as a parameters file")
     add_cranes_argument(p)
     p.add_argument("--live", action="store_true",
                    help="publish the sensor topics onto DDS instead (for a running node)")
@@ -71,7 +97,8 @@ def run(args: argparse.Namespace) -> int:
         if not (math.isfinite(args.rate) and 0.01 <= args.rate <= 1000.0):
             raise InputError(f"--rate must be a finite number in [0.01, 1000], got {args.rate}")
         for option, value in (("--out", args.out), ("--plot", args.plot),
-                              ("--cranes", args.cranes)):
+                              ("--cranes", args.cranes), ("--params", args.params),
+                              ("--params-out", args.params_out)):
             if value is not None:
                 raise InputError(f"{option} applies to the offline replay, not to --live")
         from hoist_estimator.cli.play import run as play_run
@@ -93,6 +120,14 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         check_file_output(args.plot, overwrite=args.overwrite,
                           inputs=[args.bag, args.config, args.out])
+    if args.params_out is not None:
+        check_params_out(args.params_out, args.overwrite,
+                         [args.bag, args.config, args.out, args.plot])
+    learned = None
+    if args.params is not None:
+        from hoist_estimator.estimation.crane_parameters import load_parameters
+
+        learned = load_parameters(args.params)
     cfg = load_config(args.config)
     cranes = lift_cranes(cfg, args.cranes)
     full = read_recording(args.bag, include_truth=True)
@@ -107,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     cranes = [c for c in cfg.cranes if c in cranes]  # the model's order is the config's
-    result = replay(cfg, rec, plant=make_plant(cfg, cranes, args.plant), progress=progress)
+    result = replay(cfg, rec, plant=make_plant(cfg, cranes, args.plant), progress=progress,
+                    learned=learned)
     wall = time.perf_counter() - t0
     if tty:
         print(file=sys.stderr)
@@ -129,7 +165,17 @@ def run(args: argparse.Namespace) -> int:
             "plc_load_mean_t": float(_nanmean(est["plc_load_N"]) / g / 1000.0),
             "errors": errors.get(crane, {}),
         }
+        fl = result.estimator.friction(crane)
+        summary["cranes"][crane]["friction"] = {
+            "mu_kin": fl.mu_kin, "mu_stat": fl.mu_stat, "scale": fl.scale,
+            "scale_sigma_percent": 100.0 * fl.log_sigma, "state": fl.state,
+            "operations": fl.operations, "load_changes": fl.load_changes}
     _write_outputs(args, result, rec.t0_ns, truth, g)
+    if args.params_out is not None:
+        from hoist_estimator.estimation.crane_parameters import save_parameters
+
+        save_parameters(args.params_out, result.estimator.learned_parameters("replay"))
+        summary["params_out"] = str(args.params_out)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
         print()
@@ -224,6 +270,13 @@ def _print(summary: dict) -> None:
             print(f"      vs truth: estimate RMS error {e['hook_load_rms_percent']:.2f} %, "
                   f"PLC reading RMS error {e['plc_load_rms_percent']:.2f} %, dynamic std ratio "
                   f"{e['dynamic_std_ratio']:.2f}")
+        fr = c.get("friction")
+        if fr:
+            print(f"      sheave friction {fr['state']}: mu_kin {fr['mu_kin']:.4f} "
+                  f"(x{fr['scale']:.3f} of the config's, +-{fr['scale_sigma_percent']:.1f} %) "
+                  f"from {fr['operations']} operations, {fr['load_changes']} load changes")
+    if summary.get("params_out"):
+        print(f"  learned parameters written to {summary['params_out']}")
     print(f"  alarms: {len(summary['alarms'])}")
     for a in summary["alarms"][:20]:
         print(f"    t={a['t_s']:8.1f} s {a['crane']} {a['code']} level {a['level']}: {a['message']}")

@@ -469,6 +469,22 @@ class AlarmManager:
              if latch.active and latch.event is not None]
         )
 
+    def restore(self, events: Iterable[AlarmEvent]) -> list[AlarmEvent]:
+        """Mark these alarms active again (their raise events, e.g. from a state file written
+        before a restart); returns those restored, for publishing. Each then clears by its
+        own rule once its condition has been false for its hold time."""
+        out = []
+        for e in events:
+            if e.crane not in self._cranes or e.code not in ALARM_CODES or not e.level:
+                continue
+            latch = self._cranes[e.crane].latches[e.code]
+            latch.active = True
+            latch.event = e
+            latch.true_since = latch.false_since = None
+            latch.last_true_s = e.t_s
+            out.append(e)
+        return out
+
     def diagnostics(self) -> list[DiagnosticRecord]:
         """One record per crane, ``hoist_estimator/<crane>/alarms``: level, the active codes
         as message (``"OK"`` when none), and every code as a value (``"OK"`` or

@@ -193,7 +193,7 @@ def find_operations(t_s: np.ndarray, winch_speed_m_s: np.ndarray, *,
 
 
 def free_hanging_mask(t_s: np.ndarray, total_load_N: np.ndarray, *,
-                      plateau_fraction: float = 0.9, window_s: float = 30.0) -> np.ndarray:
+                      plateau_fraction: float = 0.7, window_s: float = 30.0) -> np.ndarray:
     """Mark the free-hanging phase: the load carried at close to its plateau (thesis 3.1.3).
 
     Parameters
@@ -204,7 +204,12 @@ def free_hanging_mask(t_s: np.ndarray, total_load_N: np.ndarray, *,
         Sum of the sensors' readings [N].
     plateau_fraction : float
         A sample is free hanging when the running median of the load is at least this
-        fraction of the plateau (the 95th percentile of the running median).
+        fraction of the plateau (the 95th percentile of the running median). The friction
+        steps themselves move the pins' level: after a lower a dead-end pin reads k 5 %
+        high, after a hoist k 5 % low (k the friction relative to the thesis's), so the
+        plateau after hoists lies at (1 - 0.05 k) / (1 + 0.05 k) of the one after lowers:
+        0.78 at k = 2.5. 0.7 keeps them all and still drops a load resting on a barge or
+        quay (the pins then carry the block and rigging, a few percent).
     window_s : float
         Length of the running median [s].
 

@@ -15,8 +15,11 @@ renamed over the old one), so a crash never leaves half a file::
           log_sigma: 0.031    # [-] 1-sigma of ln(mu_kin): about its relative uncertainty
           operations: 7       # winch operations it was learned from
 
-``replay --params FILE`` and the node's ``params_file`` start from it; the node writes it
-back. Only the friction is learned so far; the format leaves room for other groups.
+``replay --params FILE`` and the node's ``params_file`` start from it. The node's state file
+(its ``state_file`` parameter) is the same document with a ``state:`` section added (the
+estimator's :meth:`~hoist_estimator.estimation.estimator.Estimator.snapshot`), so it is a
+parameters file too. Only the friction is learned so far; the format leaves room for other
+groups.
 """
 from __future__ import annotations
 
@@ -32,7 +35,7 @@ import yaml
 from hoist_estimator.errors import InputError
 
 __all__ = ["FORMAT", "LearnedFriction", "CraneParameters", "load_parameters",
-           "save_parameters"]
+           "save_parameters", "load_state"]
 
 FORMAT = "hoist_estimator/crane_parameters/1"
 
@@ -75,16 +78,33 @@ def _number(value, where: str, *, positive: bool = True) -> float:
     return x
 
 
-def load_parameters(path: str | os.PathLike) -> CraneParameters:
-    """Read a parameters file; a missing, foreign or malformed file raises
-    :class:`~hoist_estimator.errors.InputError` with one line naming the key."""
-    p = Path(path)
+def _read(p: Path) -> dict:
     try:
         doc = yaml.safe_load(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputError(f"{p}: no such parameters file") from None
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
         raise InputError(f"{p}: not a readable parameters file ({type(err).__name__})") from None
+    return doc
+
+
+def load_state(path: str | os.PathLike) -> tuple[CraneParameters, dict | None, float]:
+    """Read a node's state file: (learned parameters, the estimator's snapshot or None,
+    the time it was written [s, Unix]); errors as :func:`load_parameters`."""
+    p = Path(path)
+    params = load_parameters(p)
+    doc = _read(p)
+    state = doc.get("state")
+    written = doc.get("written_unix_s", 0.0)
+    return (params, state if isinstance(state, dict) else None,
+            float(written) if isinstance(written, (int, float)) else 0.0)
+
+
+def load_parameters(path: str | os.PathLike) -> CraneParameters:
+    """Read a parameters file; a missing, foreign or malformed file raises
+    :class:`~hoist_estimator.errors.InputError` with one line naming the key."""
+    p = Path(path)
+    doc = _read(p)
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise InputError(f"{p}: not a hoist_estimator parameters file (format: {FORMAT} "
                          f"expected)")
@@ -113,16 +133,22 @@ def load_parameters(path: str | os.PathLike) -> CraneParameters:
     return CraneParameters(out, str(doc.get("source", "")), str(doc.get("written_utc", "")))
 
 
-def save_parameters(path: str | os.PathLike, params: CraneParameters) -> None:
-    """Write ``params`` to ``path`` atomically (see module docstring)."""
+def save_parameters(path: str | os.PathLike, params: CraneParameters,
+                    state: dict | None = None) -> None:
+    """Write ``params`` (and a node's ``state``) to ``path`` atomically (see module
+    docstring)."""
+    import time
+
     p = Path(path)
-    doc = {"format": FORMAT, "source": params.source,
+    doc = {"format": FORMAT, "source": params.source, "written_unix_s": time.time(),
            "written_utc": params.written_utc or datetime.datetime.now(
                datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
            "cranes": {name: {"sheave_friction": {
                "mu_kin": float(f.mu_kin), "mu_stat": float(f.mu_stat),
                "log_sigma": float(f.log_sigma), "operations": int(f.operations)}}
                for name, f in params.friction.items()}}
+    if state is not None:
+        doc["state"] = state
     text = "# hoist_estimator learned crane parameters\n" + yaml.safe_dump(doc, sort_keys=False)
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")
     try:

@@ -45,16 +45,27 @@ from hoist_estimator.estimation.friction_learning import (CONVERGED, FrictionLea
                                                           FrictionLearningSettings)
 from hoist_estimator.estimation.inputs import InputValidator
 from hoist_estimator.estimation.plant import Plant, PlantOutput
+from hoist_estimator.estimation.plausibility import PinGate, PlausibilitySettings
 from hoist_estimator.estimation.records import (AlarmEvent, CraneStateSample, DiagnosticRecord,
-                                                InputIssue, Level, MruSample, PinSample)
+                                                InputIssue, Level, MruSample, PinSample, Source)
 from hoist_estimator.estimation.reorder import ReorderBuffer
 from hoist_estimator.estimation.static_filter import CraneLoadFilter, LevelFilterSettings
 from hoist_estimator.io.config import Config
 
 __all__ = ["EstimatorSettings", "HookLoadEstimateRecord", "EstimatorOutput", "Estimator",
-           "WINCH_IDLE", "WINCH_HOISTING", "WINCH_LOWERING"]
+           "WINCH_IDLE", "WINCH_HOISTING", "WINCH_LOWERING", "STATUS_OK", "STATUS_LEARNING",
+           "STATUS_REINITIALIZING", "STATUS_MODEL_ONLY", "SNAPSHOT_FORMAT"]
+
+#: Version tag of :meth:`Estimator.snapshot`.
+SNAPSHOT_FORMAT = "hoist_estimator/estimator_state/1"
 
 WINCH_IDLE, WINCH_HOISTING, WINCH_LOWERING = 0, 1, 2
+
+#: ``HookLoadEstimateRecord.status`` (``HookLoadEstimate.msg``): estimating with a converged
+#: friction; the friction is still being learned (the sigma carries its uncertainty);
+#: resumed from a state file, the model re-settling (``resume_settle_s``); no plausible pin
+#: reading fused (the static load held, the dynamics from the model).
+STATUS_OK, STATUS_LEARNING, STATUS_REINITIALIZING, STATUS_MODEL_ONLY = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)
@@ -87,7 +98,13 @@ class EstimatorSettings:
         friction step ``|c - 1|`` [-]: the model's sheaves pass from one stick-slip state to
         the other a little out of step with the real ones (measured in calm water: up to 0.2
         of the step, 1 % at the thesis friction, 2 % at 2.5 times it).
+    resume_settle_s : float
+        After a resume from a snapshot, estimates are flagged ``STATUS_REINITIALIZING`` for
+        this long [s] (the model re-settles under the resumed load).
     level : LevelFilterSettings
+    plausibility : PlausibilitySettings
+        The gate that holds out pin readings the physics cannot explain
+        (:mod:`plausibility`).
     friction : FrictionLearningSettings
         Online identification of each crane's sheave friction (:mod:`friction_learning`).
     """
@@ -101,7 +118,9 @@ class EstimatorSettings:
     winch_speed_threshold_m_s: float = 0.01
     load_follow_tau_s: float = 4.0
     operating_sigma_rel: float = 0.2
+    resume_settle_s: float = 5.0
     level: LevelFilterSettings = LevelFilterSettings()
+    plausibility: PlausibilitySettings = PlausibilitySettings()
     friction: FrictionLearningSettings = FrictionLearningSettings()
 
 
@@ -114,7 +133,7 @@ class HookLoadEstimateRecord:
     t_s : float, time of the tick [s]
     crane : str
     hook_load_N, hook_load_sigma_N, static_load_N : [N]
-    dynamic_amplification : [-] max hook load / static load over the DAF window
+    dynamic_amplification : [-] max over the DAF window of hook load / static load
     plc_load_N : [N] constant-C_f PLC reading (eq. 3.2) minus the block's weight (tare)
     corrected_load_N : [N] pins corrected by the live friction model (instantaneous)
     pin_wire_force_corrected_N : tuple [N] per sensor, in sensor-id order
@@ -123,6 +142,7 @@ class HookLoadEstimateRecord:
     sheaves_stuck : bool
     model_residual_N : [N] measured minus predicted pins, in hook-load units
     model_only : bool, no fresh pin reading was used (degraded)
+    status : int, one of the ``STATUS_*`` constants
     """
 
     t_s: float
@@ -139,6 +159,7 @@ class HookLoadEstimateRecord:
     sheaves_stuck: bool
     model_residual_N: float
     model_only: bool = False
+    status: int = STATUS_OK
 
 
 @dataclass
@@ -175,6 +196,8 @@ class _Crane:
     model_scale: float = 1.0        # friction scale the plant runs with [-]
     was_operating: bool = False
     fold_from: float | None = None  # the model's c before a friction change [-]
+    gate: PinGate | None = None
+    quarantined: set = field(default_factory=set)   # pins whose last reading was held out
 
 
 class Estimator:
@@ -209,12 +232,16 @@ class Estimator:
                 plc_cf=c.pins.plc_correction_factor,
                 noise_wire_N=c.pins.noise_std_N * 0.5 / math.cos(c.pins.beta_rad))
             self._cranes[name].friction = self._friction_prior(name, learned)
+            self._cranes[name].gate = PinGate(2, settings.plausibility)
         self._mru: MruSample | None = None
         self._last_tick = -math.inf
         self._last_follow = -math.inf
         self._initialized = False
+        self._resume: dict | None = None
+        self._reinit_until = -math.inf
         self._now = -math.inf
         self._pending_issues: list[InputIssue] = []
+        self._gate_issues: list[InputIssue] = []
         self.ticks = 0
 
     def _friction_prior(self, crane: str, learned: CraneParameters | None) -> FrictionLearner:
@@ -362,23 +389,79 @@ class Estimator:
 
     def _try_initialize(self, t: float) -> bool:
         hooks, payouts = {}, {}
+        resume = (self._resume or {}).get("cranes", {})
         for c in self._cranes.values():
             fresh = [p for p in c.pins.values() if t - p.t_s <= self.settings.pin_max_age_s]
             if c.state is None or len(fresh) < 1:
                 return False
-            wires = [0.5 * p.pin_force_N / c.cos_beta for p in fresh]
-            f0 = float(np.mean(wires))
-            hooks[c.name] = f0 * c.falls - c.block_weight_N
+            if c.name in resume:
+                hooks[c.name] = float(resume[c.name]["static_load_N"])
+            else:
+                wires = [0.5 * p.pin_force_N / c.cos_beta for p in fresh]
+                f0 = float(np.mean(wires))
+                hooks[c.name] = f0 * c.falls - c.block_weight_N
             payouts[c.name] = self._payout(c, t)
         self.plant.reset(t, hooks, payouts)
         for c in self._cranes.values():
             f0 = (hooks[c.name] + c.block_weight_N) / c.falls
-            c.filter = CraneLoadFilter(f0, 0.05 * f0, c.n_sensors, self.settings.level)
+            saved = resume.get(c.name)
+            sigma = 0.05 if saved is None else float(saved.get("static_sigma_rel", 0.005))
+            c.filter = CraneLoadFilter(f0, sigma * f0, c.n_sensors, self.settings.level)
             c.filter.rule = self._attribution_rule(c)
+            if saved is not None:
+                # the crane's sheaves are where they were; the re-settled model's are neutral:
+                # the pin factors carry the crane's correction ratio over the model's new one
+                model = self.plant.output(c.name)
+                f_model = model.fall_force_N / c.falls
+                for i, ratio in enumerate(saved.get("crane_ratio", [])[:c.n_sensors]):
+                    if f_model > 0 and i < model.pin_wire_force_N.size:
+                        c.filter.x[1 + i] = float(ratio) / (model.pin_wire_force_N[i] / f_model)
+                self._reinit_until = t + self.settings.resume_settle_s
             c.history.clear()
             c.pending.clear()
+        self._resume = None
         self._initialized = True
         return True
+
+    # ------------------------------------------------------------------ restart
+    def snapshot(self) -> dict:
+        """What a restart needs to resume where this estimator is (plain types, for a state
+        file): per crane the static load [N] and its relative 1-sigma, the crane's correction
+        ratio per pin (the pin factor times the model's ratio: where the real sheaves stuck),
+        the learned friction, and the active alarms; ``t_s``, the input time [s]. Empty of
+        cranes before the first estimate."""
+        cranes = {}
+        if self._initialized:
+            for c in self._cranes.values():
+                model = self.plant.output(c.name)
+                f_model = model.fall_force_N / c.falls
+                n = min(c.n_sensors, model.pin_wire_force_N.size)
+                ratio = [float(c.filter.b(i + 1) * model.pin_wire_force_N[i] / f_model)
+                         if f_model > 0 else 1.0 for i in range(n)]
+                f = c.filter.f
+                cranes[c.name] = {
+                    "static_load_N": float(f * c.falls - c.block_weight_N),
+                    "static_sigma_rel": float(math.sqrt(c.filter.f_var) / f) if f > 0 else 1.0,
+                    "crane_ratio": ratio}
+        alarms = [{"t_s": float(a.t_s), "crane": a.crane, "level": int(a.level), "code": a.code,
+                   "message": a.message, "value": float(a.value), "limit": float(a.limit)}
+                  for a in self.alarms.active()]
+        return {"format": SNAPSHOT_FORMAT, "t_s": float(max(self._now, 0.0)), "cranes": cranes,
+                "alarms": alarms}
+
+    def resume(self, snapshot: dict) -> list[AlarmEvent]:
+        """Resume from :meth:`snapshot` (call before the first input): the first tick hangs
+        the saved static loads instead of the pins' reading and keeps the crane's friction
+        state; the saved alarms are active again. Returns the restored alarms (to publish).
+        A snapshot of another format raises ValueError."""
+        if not isinstance(snapshot, dict) or snapshot.get("format") != SNAPSHOT_FORMAT:
+            raise ValueError(f"not an estimator state ({SNAPSHOT_FORMAT} expected)")
+        self._resume = {"cranes": {k: v for k, v in snapshot.get("cranes", {}).items()
+                                   if k in self._cranes}}
+        events = [AlarmEvent(float(a["t_s"]), a["crane"], Level(int(a["level"])), a["code"],
+                             a["message"], float(a["value"]), float(a["limit"]))
+                  for a in snapshot.get("alarms", []) if a.get("crane") in self._cranes]
+        return self.alarms.restore(events)
 
     def _tick(self, t: float, issues: list[InputIssue]) -> EstimatorOutput:
         out = EstimatorOutput()
@@ -406,7 +489,10 @@ class Estimator:
             if not lo <= ratio <= hi and rec.winch_mode == WINCH_IDLE:
                 rehang[c.name] = rec.static_load_N
             out.alarms += self._crane_alarms(c, t, rec, model)
-        out.alarms += self.alarms.update_inputs(t, issues, self.validator.stale_sources(t))
+        gate_issues, self._gate_issues = self._gate_issues, []
+        out.issues += gate_issues
+        out.alarms += self.alarms.update_inputs(t, list(issues) + gate_issues,
+                                                self.validator.stale_sources(t))
         self._follow(t, follow)
         if rehang:
             hooks = {c.name: rehang.get(c.name, self.plant.output(c.name).hook_static_N)
@@ -473,8 +559,25 @@ class Estimator:
             # (the friction ratio applies to the dynamic part too)
             z = wire - ci * dyn
             r = c.noise_wire_N ** 2 + (s.dynamic_uncertainty * ci * dyn) ** 2 + 1.0
+            bi = filt.b(p.sensor_id)
+            implied = z / (ci * bi) if ci * bi > 0 else float("nan")
+            sig_rel = (math.sqrt(r / (ci * bi) ** 2 + filt.f_var) / filt.f
+                       if ci * bi > 0 and filt.f > 0 else 0.0)
+            verdict = c.gate.check(p.t_s, p.sensor_id, p.pin_force_N, implied, filt.f, sig_rel,
+                                   operating or filt.awaiting_attribution)
+            if not verdict.accept:
+                c.quarantined.add(p.sensor_id)
+                self._gate_issues.append(InputIssue(
+                    p.t_s, Source("pin", c.name, p.sensor_id), c.name, "pin_force_N",
+                    f"{verdict.reason}: held out", verdict.deviation, verdict.limit))
+                continue
+            c.quarantined.discard(p.sensor_id)
             filt.update(p.t_s, p.sensor_id, ci, z, r, operating)
         c.pending.clear()
+        if c.gate.persistent_change(t):
+            # every pin has shown another level for longer than any glitch: a real change
+            filt.reseed(c.gate.accepted_level(), 0.003)
+            c.quarantined.clear()
         n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
         f_now = model.fall_force_N / c.falls
         c_model = (float(np.mean(model.pin_wire_force_N[:n_pins])) / f_now
@@ -501,6 +604,8 @@ class Estimator:
         # 3. readings: PLC, friction-corrected, live correction factor, residual
         f_model = model.fall_force_N / c.falls
         fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= s.pin_max_age_s}
+        plc_pins = [p for p in fresh.values()]          # the PLC reads what the pins say
+        fresh = {sid: p for sid, p in fresh.items() if sid not in c.quarantined}
         corr, wires, resid = [], [], []
         fs = f_static / f_static_model if f_static_model > 0 else 1.0
         for sid in range(1, c.n_sensors + 1):
@@ -510,13 +615,13 @@ class Estimator:
                 continue
             ci = model.pin_wire_force_N[sid - 1] / f_model * filt.b(sid)
             wire = 0.5 * p.pin_force_N / c.cos_beta
-            wires.append(wire)
             corr.append(wire / ci)
             m_at = self._model_at(c, p.t_s) or model
             resid.append(wire - fs * filt.b(sid) * m_at.pin_wire_force_N[sid - 1])
         good = [x for x in corr if math.isfinite(x)]
         block_part = model.fall_force_N - model.hook_load_N  # block weight + inertia
         corrected = (float(np.mean(good)) * c.falls - block_part) if good else float("nan")
+        wires = [0.5 * p.pin_force_N / c.cos_beta for p in plc_pins]
         plc = (c.plc_cf * float(np.sum(wires)) * c.falls / c.n_sensors - c.block_weight_N
                if len(wires) == c.n_sensors else float("nan"))
         mean_pin = float(np.mean([model.pin_wire_force_N[i] * filt.b(i + 1)
@@ -528,14 +633,25 @@ class Estimator:
             len(resid) * (c.noise_wire_N * per) ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2
             + p_static * c.falls ** 2) if resid else float("nan")
         # 4. dynamic amplification over the window
-        c.daf_window.append((t, hook))
+        # each tick's hook load over its own static load: a change of the static estimate
+        # (an operation, a load change) is not an amplification
+        c.daf_window.append((t, hook / static if static > 0 else float("nan")))
         while c.daf_window and t - c.daf_window[0][0] > self.cfg.alarms.daf_window_s:
             c.daf_window.popleft()
-        daf = max(h for _, h in c.daf_window) / static if static > 0 else float("nan")
+        ratios = [a for _, a in c.daf_window if math.isfinite(a)]
+        daf = max(ratios) if ratios else float("nan")
         mode = self._winch_mode(c)
+        if not good:
+            status = STATUS_MODEL_ONLY
+        elif t < self._reinit_until:
+            status = STATUS_REINITIALIZING
+        elif c.friction.state == "learning":
+            status = STATUS_LEARNING
+        else:
+            status = STATUS_OK
         return HookLoadEstimateRecord(
             t, c.name, hook, sigma, static, daf, plc, corrected, tuple(corr), cf, mode,
-            model.stuck, residual, model_only=not good)
+            model.stuck, residual, model_only=not good, status=status)
 
     def _winch_mode(self, c: _Crane) -> int:
         if c.state is None or not len(c.state.winch_speed_m_s):

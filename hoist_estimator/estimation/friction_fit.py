@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from hoist_estimator.errors import InputError
+from hoist_estimator.estimation.crane_parameters import CraneParameters, LearnedFriction
 from hoist_estimator.estimation.calibration import (CorrectionFactor, Operation, Step,
                                                     correction_factors, find_operations,
                                                     fit_friction, free_hanging_mask,
@@ -27,7 +28,7 @@ from hoist_estimator.physics.loadpin import wire_force_from_pin
 from hoist_estimator.simulation.recording import Recording
 from hoist_estimator.simulation.schedule import WinchOperation, payout_history
 
-__all__ = ["CraneCalibration", "calibrate_crane"]
+__all__ = ["CraneCalibration", "calibrate_crane", "calibration_parameters"]
 
 _PRE_S = 30.0    # quiet time before each replayed operation [s]
 _POST_S = 40.0   # quiet time after it [s]
@@ -127,7 +128,9 @@ def calibrate_crane(cfg: Config, rec: Recording, crane: str, *, fit: bool = True
     if fit and steps:
         base = friction_parameters(cfg)
         ratio = base.mu_stat / base.mu_kin if base.mu_kin > 0 else 2.0
-        used = [op for op in ops if any(s.operation == op for s in steps)]
+        # every operation is replayed (the level after one depends on those before it), the
+        # steps are compared where they were measured
+        used = list(ops)
         wops, shifted, duration = _replay_schedule(used)
         t = np.arange(0.0, duration + 1e-9, 0.02)
         load_kg = max(load_N / cfg.gravity_m_per_s2 - c.block_mass_kg, 0.0)
@@ -161,3 +164,26 @@ def calibrate_crane(cfg: Config, rec: Recording, crane: str, *, fit: bool = True
         model_steps = model_steps_for(mu_kin)
     return CraneCalibration(crane, ops, steps, factors, load_N, mu_kin, mu_stat, rms,
                             model_steps)
+
+
+#: Floor of the 1-sigma of ln(mu_kin) a calibration reports [-]: the model's stick-slip makes
+#: the level after an operation reproducible to a few tenths of a percent of a 5 % step.
+_FIT_LOG_SIGMA_FLOOR = 0.02
+
+
+def calibration_parameters(calibrations: list[CraneCalibration]) -> CraneParameters:
+    """The parameters file's contents from fitted calibrations (cranes without a fit are
+    left out). The 1-sigma of ln(mu_kin) is the RMS step misfit over the mean step size,
+    divided by the root of the number of steps (the steps grow about linearly with mu_kin),
+    floored at 2 %."""
+    out = {}
+    for cal in calibrations:
+        if not (np.isfinite(cal.mu_kin) and cal.mu_kin > 0 and cal.steps):
+            continue
+        mean_step = float(np.mean([abs(st.percent) for st in cal.steps]))
+        sig = (cal.rms_step_misfit_percent / mean_step / np.sqrt(len(cal.steps))
+               if mean_step > 0 else 1.0)
+        out[cal.crane] = LearnedFriction(float(cal.mu_kin), float(cal.mu_stat),
+                                         float(max(sig, _FIT_LOG_SIGMA_FLOOR)),
+                                         len(cal.operations))
+    return CraneParameters(out, "calibrate")

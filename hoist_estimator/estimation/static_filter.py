@@ -122,6 +122,20 @@ class CraneLoadFilter:
         """An operation has started and its attribution is not yet decided."""
         return self._f_pre is not None
 
+    def reseed(self, f_N: float, sigma_rel: float) -> None:
+        """Restart the level at ``f_N`` [N] with a relative 1-sigma ``sigma_rel`` [-], the pin
+        factors kept (a real load change the filter did not follow); an operation awaiting
+        its attribution is dropped."""
+        if not (math.isfinite(f_N) and f_N > 0):
+            return
+        self.x[0] = float(f_N)
+        self.P[0, :] = 0.0
+        self.P[:, 0] = 0.0
+        self.P[0, 0] = (sigma_rel * f_N) ** 2
+        self._f_pre = self._p_pre = self._op_end = self._c_pre = None
+        self._beyond_since = None
+        self.fast = False
+
     def rescale_pins(self, factor: float) -> None:
         """Multiply every pin factor b_i by ``factor`` (and their uncertainty with them): the
         model's correction ratio changed by ``1 / factor`` with nothing changing on the crane

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import signal
 import threading
 import time
@@ -169,6 +170,16 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               "arrived for this long [s]", 0.0, 60.0),
     ParamSpec("input_queue_depth", 100, "history depth of the best-effort sensor "
               "subscriptions [messages]", 1, 100000),
+    ParamSpec("params_file", "", "learned crane parameters (YAML, written by `hoist-estimator "
+              "calibrate --params-out`, `replay --params-out` or a node's state_file): the "
+              "friction learner starts from them; empty: from the config"),
+    ParamSpec("state_file", "", "where the node keeps its state (static loads, friction, "
+              "active alarms; a parameters file too), written atomically every "
+              "state_period_s and at shutdown; read at start to resume after a restart; "
+              "empty: no state kept"),
+    ParamSpec("state_period_s", 2.0, "period of the state file's writes [s]", 0.1, 3600.0),
+    ParamSpec("state_max_age_s", 600.0, "a state file older than this is not resumed (the "
+              "load may have changed); its learned parameters are still used [s]", 0.0, 1e7),
 )
 
 
@@ -218,7 +229,8 @@ class HookLoadEstimatorNode:
 
     def __init__(self, node, estimator: Estimator, cranes, diagnostics_period_s: float = 1.0,
                  idle_grace_s: float = 1.0, input_queue_depth: int = 100,
-                 max_stamp_lead_s: float | None = None) -> None:
+                 max_stamp_lead_s: float | None = None, state_file: str = "",
+                 state_period_s: float = 2.0) -> None:
         self.node = node
         self.est = estimator
         self.cranes = tuple(cranes)
@@ -251,6 +263,46 @@ class HookLoadEstimatorNode:
                                                        alarm_qos())
         self._diag_pub = node.create_publisher(DiagnosticArray, "/diagnostics", diagnostics_qos())
         self._timer = node.create_timer(diagnostics_period_s, self._on_timer)
+        self.state_file = state_file
+        self.state_writes = 0
+        self._state_timer = (node.create_timer(state_period_s, self.save_state)
+                             if state_file else None)
+
+    # ------------------------------------------------------------------ state file
+    def save_state(self) -> None:
+        """Write the state file (atomically): what the estimator learned and its snapshot,
+        the alarms' stamps as absolute times."""
+        if not self.state_file:
+            return
+        from hoist_estimator.estimation.crane_parameters import save_parameters
+
+        try:
+            snap = self.est.snapshot()
+            snap["epoch_ns"] = self.epoch.ns
+            save_parameters(self.state_file, self.est.learned_parameters("node"), snap)
+            self.state_writes += 1
+        except Exception as err:  # a full disk must not take the node down
+            self.log.error(f"state file {self.state_file}: {type(err).__name__}: {err}")
+
+    def publish_restored(self, events) -> None:
+        """Publish alarms restored from the state file (transient-local: a monitor that
+        starts later still gets them), stamped with the node's clock."""
+        now = self.node.get_clock().now().to_msg()
+        for a in events:
+            pub = self._alarm_pub.get(a.crane)
+            if pub is None:
+                continue
+            m = HookLoadAlarm()
+            m.header.stamp = now
+            m.header.frame_id = a.crane
+            m.crane = a.crane
+            m.level = int(a.level)
+            m.code = a.code
+            m.message = f"{a.message} (active before the restart)"
+            m.value = _f(a.value)
+            m.limit = _f(a.limit)
+            pub.publish(m)
+            self.log.warning(f"{a.crane} {a.code} level {int(a.level)} restored: {a.message}")
 
     # ------------------------------------------------------------------ callbacks
     def _guard(self, fn, *args) -> None:
@@ -340,6 +392,7 @@ class HookLoadEstimatorNode:
             m.winch_mode = int(e.winch_mode)
             m.sheaves_stuck = bool(e.sheaves_stuck)
             m.model_residual = _f(e.model_residual_N)
+            m.status = int(e.status)
             self._est_pub[e.crane].publish(m)
             self.published += 1
         for a in out.alarms:
@@ -371,6 +424,33 @@ class HookLoadEstimatorNode:
             st.values = [KeyValue(key=str(k), value=str(v)) for k, v in rec.values.items()]
             arr.status.append(st)
         self._diag_pub.publish(arr)
+
+
+def _learned_and_state(p: dict, log):
+    """The learned parameters to start from (``state_file`` if it exists, else
+    ``params_file``) and the estimator snapshot to resume (a state file younger than
+    ``state_max_age_s``)."""
+    from hoist_estimator.errors import InputError
+    from hoist_estimator.estimation.crane_parameters import load_parameters, load_state
+
+    learned = resume = None
+    if p["params_file"]:
+        learned = load_parameters(p["params_file"])   # InputError: one line, exit 1
+    state_file = p["state_file"]
+    if state_file and os.path.exists(state_file):
+        try:
+            saved, snap, written = load_state(state_file)
+        except InputError as err:
+            log.warning(f"state file not used: {err}")
+        else:
+            learned = saved
+            age = time.time() - written
+            if snap is not None and 0 <= age <= float(p["state_max_age_s"]):
+                resume = snap
+            elif snap is not None:
+                log.info(f"state file {state_file} is {age:.0f} s old: its learned parameters "
+                         f"are used, its loads are not resumed")
+    return learned, resume
 
 
 def run_node(args) -> int:
@@ -416,12 +496,26 @@ def run_node(args) -> int:
         if hasattr(plant, "warm_up"):  # compile/load the kernels before any input arrives
             log.info("loading the model ...")
             plant.warm_up()
-        est = Estimator(cfg, plant, settings)
+        learned, resume = _learned_and_state(p, log)
+        est = Estimator(cfg, plant, settings, learned)
+        restored = []
+        if resume is not None:
+            try:
+                restored = est.resume(resume)
+                log.info(f"resuming from {p['state_file']}: static loads "
+                         + ", ".join(f"{c} {v['static_load_N'] / 9.81e3:.0f} t"
+                                     for c, v in resume.get("cranes", {}).items()))
+            except (ValueError, KeyError, TypeError) as err:
+                log.warning(f"state file {p['state_file']} not resumed: {err}")
         shell = HookLoadEstimatorNode(
             node, est, cranes, float(p["diagnostics_period_s"]),
             idle_grace_s=float(p["idle_grace_s"]),
             input_queue_depth=int(p["input_queue_depth"]),
-            max_stamp_lead_s=float(p["max_stamp_lead_s"]))
+            max_stamp_lead_s=float(p["max_stamp_lead_s"]),
+            state_file=p["state_file"], state_period_s=float(p["state_period_s"]))
+        if resume is not None and resume.get("epoch_ns"):
+            shell.epoch.ns = int(resume["epoch_ns"])
+        shell.publish_restored(restored)
         ns = node.get_namespace()
         log.info(f"hook_load_estimator: cranes {', '.join(cranes)}, config {p['config_file']}"
                  + (f", namespace {ns}" if ns != "/" else ""))
@@ -443,6 +537,7 @@ def run_node(args) -> int:
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
+        shell.save_state()
         log.info(f"received {shell.received} inputs, {est.late_dropped} late "
                  f"(dropped); published {shell.published} estimates")
     finally:
