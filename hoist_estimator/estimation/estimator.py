@@ -429,16 +429,21 @@ class Estimator:
         file): per crane the static load [N] and its relative 1-sigma, the crane's correction
         ratio per pin (the pin factor times the model's ratio: where the real sheaves stuck),
         the learned friction, and the active alarms; ``t_s``, the input time [s]. Empty of
-        cranes before the first estimate."""
+        cranes before the first estimate. During an operation (and until it is attributed)
+        the level before it is saved, as if the operation leaves the load as it was."""
         cranes = {}
         if self._initialized:
             for c in self._cranes.values():
                 model = self.plant.output(c.name)
                 f_model = model.fall_force_N / c.falls
                 n = min(c.n_sensors, model.pin_wire_force_N.size)
-                ratio = [float(c.filter.b(i + 1) * model.pin_wire_force_N[i] / f_model)
-                         if f_model > 0 else 1.0 for i in range(n)]
                 f = c.filter.f
+                # an operation not yet attributed is taken for the friction it usually is
+                # (free hanging): the level before it, the pins' step in the crane's ratio
+                f_saved = c.filter.level_before_operation or f
+                ratio = [float(c.filter.b(i + 1) * model.pin_wire_force_N[i] / f_model
+                               * f / f_saved) if f_model > 0 else 1.0 for i in range(n)]
+                f = f_saved
                 cranes[c.name] = {
                     "static_load_N": float(f * c.falls - c.block_weight_N),
                     "static_sigma_rel": float(math.sqrt(c.filter.f_var) / f) if f > 0 else 1.0,

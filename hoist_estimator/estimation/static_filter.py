@@ -118,6 +118,11 @@ class CraneLoadFilter:
         self._c_now = float("nan")
 
     @property
+    def level_before_operation(self) -> float | None:
+        """f before the operation that awaits its attribution [N] (None when none awaits)."""
+        return self._f_pre
+
+    @property
     def awaiting_attribution(self) -> bool:
         """An operation has started and its attribution is not yet decided."""
         return self._f_pre is not None

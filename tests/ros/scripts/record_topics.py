@@ -26,11 +26,14 @@ def main():
         def on_est(m):
             print(json.dumps({"kind": "est", "t": m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
                               "hook": m.hook_load, "static": m.static_load, "plc": m.plc_load,
+                              "sigma": m.hook_load_sigma, "status": int(m.status),
+                              "daf": m.dynamic_amplification, "wall": time.time(),
                               "model_only": False}), flush=True)
 
         def on_alarm(m):
             print(json.dumps({"kind": "alarm", "t": m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
-                              "code": m.code, "level": m.level, "message": m.message}), flush=True)
+                              "code": m.code, "level": m.level, "message": m.message,
+                              "wall": time.time()}), flush=True)
         def on_diag(m):
             for st in m.status:
                 print(json.dumps({"kind": "diag", "name": st.name, "level": int(st.level[0]),
