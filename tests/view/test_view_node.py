@@ -16,7 +16,7 @@ import pytest
 from hoist_estimator.io.config import load_config
 
 from .browser import Browser
-from .conftest import CLI, HERE, REPO, Lines, require_chromium, start_view, stop
+from .conftest import CLI, HERE, REPO, Lines, require_chromium, stop
 
 T_PER_N = 1.0 / (1000.0 * load_config().gravity_m_per_s2)
 BAG = REPO / "data" / "sample_lift"
@@ -29,24 +29,24 @@ def _popen(cmd, env):
 
 def test_view_of_the_live_node_fed_by_a_bag(view_env, tmp_path):
     require_chromium()
+    # every process starts at once (the player waits for the node's subscriptions)
     node = _popen(CLI + ["node", "--ros-args", "-p", "cranes:=[ps]"], view_env)
-    procs = [node]
+    view = _popen(CLI + ["view", "--port", "0", "--cranes", "ps"], view_env)
+    watch = _popen([sys.executable, str(HERE / "scripts" / "watch.py"), "ps", "120"], view_env)
+    play = _popen(CLI + ["play", str(BAG), "--rate", "2", "--topics", "/mru/motion",
+                         "/crane/ps/*", "--wait-subscribers", "60"], view_env)
+    procs = [node, view, watch, play]
     browser = None
     try:
-        view, _, url = start_view(view_env, "--cranes", "ps")
-        procs.append(view)
-        watch = _popen([sys.executable, str(HERE / "scripts" / "watch.py"), "ps", "120"],
-                       view_env)
-        procs.append(watch)
         watched = Lines(watch)
-        assert json.loads(watched.next(60))["kind"] == "ready"
+        first = Lines(view).next(60)
+        assert first.startswith("view: http://127.0.0.1:"), first
+        url = first.split()[1]
         browser = Browser(tmp_path / "profile")
         browser.navigate(url)
-        browser.wait_for("document.getElementById('hook-ps') !== null", 30)
-        play = _popen(CLI + ["play", str(BAG), "--rate", "2", "--topics", "/mru/motion",
-                             "/crane/ps/*", "--wait-subscribers", "60"], view_env)
-        procs.append(play)
-        browser.wait_for("document.getElementById('hook-ps').dataset.value !== ''", 90)
+        assert json.loads(watched.next(60))["kind"] == "ready"
+        browser.wait_for("document.getElementById('hook-ps') !== null && "
+                         "document.getElementById('hook-ps').dataset.value !== ''", 90)
         estimates: list[dict] = []
         matched = 0
         for _ in range(5):  # the page against what the watcher received in the last second

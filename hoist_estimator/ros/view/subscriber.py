@@ -73,13 +73,15 @@ class ViewSubscriber:
 
         def callback(data: bytes) -> None:
             self.received += 1
-            try:
-                if self.forward is not None:
-                    self.forward(full, data)
-                handle(deserialize_message(data, cls))
-            except Exception as err:  # a bad message must not take the view down
-                self.errors += 1
-                self.node.get_logger().error(f"{full}: {type(err).__name__}: {err}")
+            for step in (lambda: handle(deserialize_message(data, cls)),
+                         None if self.forward is None else lambda: self.forward(full, data)):
+                if step is None:
+                    continue
+                try:
+                    step()
+                except Exception as err:  # a bad message must not take the view down
+                    self.errors += 1
+                    self.node.get_logger().error(f"{full}: {type(err).__name__}: {err}")
 
         self._subs.append(self.node.create_subscription(cls, topic, callback, qos, raw=True))
 
