@@ -24,9 +24,9 @@ SITE := $(VENV)/lib/python3.11/site-packages
 STAMP := $(VENV)/.hoist_estimator_setup
 PYTEST_ARGS ?=
 
-.PHONY: setup browser test demo bench clean distclean
+.PHONY: setup model-cache browser test demo bench clean distclean
 
-setup: $(STAMP)
+setup: $(STAMP) model-cache
 
 $(STAMP): requirements.txt setup.py CMakeLists.txt package.xml $(wildcard msg/*.msg)
 	@echo "== hoist_estimator setup: venv with pinned ROS 2 Kilted wheels"
@@ -53,6 +53,17 @@ $(STAMP): requirements.txt setup.py CMakeLists.txt package.xml $(wildcard msg/*.
 	printf '%s\n%s\n' "$(CURDIR)" "$(VENV)/$(MSG_PYDIR)" > $(SITE)/hoist_estimator_msgs.pth
 	@$(PY) -c 'import rclpy, hoist_estimator.msg as m, hoist_estimator.cli; m.HookLoadEstimate(); print("setup ok: rclpy + hoist_estimator.msg import")'
 	@touch $(STAMP)
+
+# numba's on-disk cache of the model's kernels (cache=True; __pycache__ next to the sources):
+# build and step the node's default model (the coupled dual lift) once, so that the node's
+# first model load is a cache load (about 1 s) instead of a compilation (25-75 s on 2 cores).
+# Every run checks it (about 2 s when warm), so an edited kernel or `make clean` is re-warmed.
+model-cache: $(STAMP)
+	@$(PY) -c 'import time; t = time.monotonic(); \
+	  from hoist_estimator.io.config import load_config; \
+	  from hoist_estimator.estimation.coupled_plant import make_plant; \
+	  cfg = load_config(); make_plant(cfg, list(cfg.cranes), "coupled").warm_up(); \
+	  print(f"model kernels compiled/cached ({time.monotonic() - t:.1f} s)")'
 
 # Debian's chromium for the browser tests of `hoist-estimator view` (tests/view): apt-get
 # installs it when missing and we are root (as on CI); otherwise a note, and the browser
