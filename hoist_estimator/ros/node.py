@@ -521,6 +521,9 @@ def run_node(args) -> int:
                  + (f", namespace {ns}" if ns != "/" else ""))
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
+        # readiness: the model is loaded and the topics are up (`make demo` and the tests
+        # wait for this line: hoist_estimator.ros.session.NODE_READY)
+        log.info("ready: model loaded, inputs subscribed")
         # Ctrl-C / SIGTERM only set a flag that the spin loop checks every 0.1 s: a
         # KeyboardInterrupt thrown into whatever runs at that moment (a callback, the executor's
         # wait set) left the node hanging after SIGINT in 2 of 7 runs of the live-replay test
