@@ -248,7 +248,8 @@ def _write_estimates(path: str, result, t0_ns: int, overwrite: bool) -> None:
                     corrected_load=item.corrected_load_N,
                     pin_wire_force_corrected=list(item.pin_wire_force_corrected_N),
                     correction_factor=item.correction_factor, winch_mode=int(item.winch_mode),
-                    sheaves_stuck=bool(item.sheaves_stuck), model_residual=item.model_residual_N)
+                    sheaves_stuck=bool(item.sheaves_stuck), model_residual=item.model_residual_N,
+                    status=int(item.status))
                 bag.write(f"/crane/{crane}/hook_load", ns, msg)
             else:
                 msg = make_message(ts, "HookLoadAlarm", ns, crane, crane=crane,

@@ -98,6 +98,15 @@ class EstimatorSettings:
         friction step ``|c - 1|`` [-]: the model's sheaves pass from one stick-slip state to
         the other a little out of step with the real ones (measured in calm water: up to 0.2
         of the step, 1 % at the thesis friction, 2 % at 2.5 times it).
+    operating_step_floor : float
+        Smallest friction step ``|c - 1|`` the above is taken of [-]: mu_stat is not learned
+        (only mu_kin, with mu_stat at the config's ratio), and a crane whose static friction
+        is off that ratio passes between the states out of step by up to a few percent even
+        where its kinetic friction (and so its step) is small; 0.05 is the config's step.
+    innovation_window_s : float
+        Time constant of the running mean of the squared normalised pin innovations [s];
+        ``hook_load_sigma`` is widened by its square root where it exceeds 1 (the pins
+        disagree with the model more than the filter's noise model says).
     resume_settle_s : float
         After a resume from a snapshot, estimates are flagged ``STATUS_REINITIALIZING`` for
         this long [s] (the model re-settles under the resumed load).
@@ -118,6 +127,8 @@ class EstimatorSettings:
     winch_speed_threshold_m_s: float = 0.01
     load_follow_tau_s: float = 4.0
     operating_sigma_rel: float = 0.2
+    operating_step_floor: float = 0.05
+    innovation_window_s: float = 20.0
     resume_settle_s: float = 5.0
     level: LevelFilterSettings = LevelFilterSettings()
     plausibility: PlausibilitySettings = PlausibilitySettings()
@@ -192,6 +203,8 @@ class _Crane:
     history: deque = field(default_factory=deque)
     daf_window: deque = field(default_factory=deque)
     last_residual_sigma_N: float = float("nan")
+    nis: float = 1.0                # running mean of the squared normalised innovations [-]
+    nis_t: float = -math.inf
     friction: FrictionLearner | None = None
     model_scale: float = 1.0        # friction scale the plant runs with [-]
     was_operating: bool = False
@@ -577,7 +590,14 @@ class Estimator:
                     f"{verdict.reason}: held out", verdict.deviation, verdict.limit))
                 continue
             c.quarantined.discard(p.sensor_id)
-            filt.update(p.t_s, p.sensor_id, ci, z, r, operating)
+            norm = filt.update(p.t_s, p.sensor_id, ci, z, r, operating)
+            # the innovations' own scale: where the model's dynamics or friction state differ
+            # from the crane's more than the filter assumes, the sigma widens with them
+            if math.isfinite(norm):
+                dt = p.t_s - c.nis_t if math.isfinite(c.nis_t) else 0.0
+                a = min(max(dt, 0.0) / s.innovation_window_s, 1.0)
+                c.nis += a * (min(norm * norm, 100.0) - c.nis)
+                c.nis_t = p.t_s
         c.pending.clear()
         if c.gate.persistent_change(t):
             # every pin has shown another level for longer than any glitch: a real change
@@ -600,12 +620,14 @@ class Estimator:
             p_static += (f_static * c.friction.level_sigma(filt.model_level)) ** 2
         if (operating or filt.awaiting_attribution) and c_model is not None:
             # and what the passage from one stick-slip state to the other left in it
-            p_static += (f_static * s.operating_sigma_rel * (c_model - 1.0)) ** 2
+            step = max(abs(c_model - 1.0), s.operating_step_floor)
+            p_static += (f_static * s.operating_sigma_rel * step) ** 2
         static = f_static * c.falls - c.block_weight_N
         scale = static / model.hook_static_N if model.hook_static_N > 0 else 1.0
         dyn_hook = scale * (model.hook_load_N - model.hook_static_N)
         hook = static + dyn_hook
-        sigma = math.sqrt(p_static * c.falls ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2)
+        sigma = (math.sqrt(p_static * c.falls ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2)
+                 * math.sqrt(max(c.nis, 1.0)))
         # 3. readings: PLC, friction-corrected, live correction factor, residual
         f_model = model.fall_force_N / c.falls
         fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= s.pin_max_age_s}

@@ -83,7 +83,7 @@ def _fields(topic: str, i: int) -> dict:
             "plc_load": 9.2e6 + x, "corrected_load": 9.7e6 + x,
             "pin_wire_force_corrected": [1.2e6 + x, 1.3e6 - x],
             "correction_factor": 1.05 + 1e-4 * x, "winch_mode": i % 3,
-            "sheaves_stuck": bool(i % 2), "model_residual": -1.5e3 * x,
+            "sheaves_stuck": bool(i % 2), "model_residual": -1.5e3 * x, "status": i % 4,
         }
     if topic == "/crane/ps/alarm":
         return {

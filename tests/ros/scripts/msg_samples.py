@@ -19,7 +19,7 @@ SAMPLES = {
         "crane": "ps", "hook_load": 2.94e7, "hook_load_sigma": 1.5e5, "static_load": 2.93e7,
         "dynamic_amplification": 1.034, "plc_load": 2.80e7, "corrected_load": 2.941e7,
         "pin_wire_force_corrected": [367900.0, 368100.5], "correction_factor": 1.049,
-        "winch_mode": 2, "sheaves_stuck": True, "model_residual": -1234.5}),
+        "winch_mode": 2, "sheaves_stuck": True, "model_residual": -1234.5, "status": 2}),
     "/test/alarm": ("HookLoadAlarm", {
         "header": {"stamp": {"sec": 1700000004, "nanosec": 11}, "frame_id": "sb"},
         "crane": "sb", "level": 2, "code": "DAF_EXCEEDED",
