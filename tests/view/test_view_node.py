@@ -11,7 +11,6 @@ import subprocess
 import sys
 import time
 
-import pytest
 
 from hoist_estimator.io.config import load_config
 

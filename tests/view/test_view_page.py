@@ -190,6 +190,11 @@ def test_stale_banner_within_2_s_of_the_publisher_stopping(live):
     assert t_seen - t_last < 2.0
     assert banner.startswith("STALE") and "ps: last estimate" in banner, banner
     assert b.evaluate("document.getElementById('crane-ps').classList.contains('stale')")
+    # the last number is not shown as if it were live
+    assert b.evaluate("document.getElementById('hook-ps').textContent") == "---"
+    assert b.evaluate("document.querySelector('#crane-ps .sigma').textContent").startswith(
+        "last estimate 2999.96 t, ")
+    b.screenshot(live.tmp / "view_stale.png")
     t_resume = live.feed.send(cmd="resume")["t"]
     _, t_back = b.wait_for("document.getElementById('stale-banner').hidden", 3.0)
     assert t_back - t_resume < 1.0

@@ -57,9 +57,12 @@ function updateCrane(s) {
   el.classList.toggle("stale", s.stale);
   $(el, ".stale-badge").hidden = !s.stale;
   const hook = $(el, ".hook");
-  hook.textContent = fmt(s.hook_load_t, 2);
-  hook.dataset.value = s.hook_load_t === undefined ? "" : s.hook_load_t;
+  // a stale number is not shown as if it were live: the big figure goes, the last value
+  // stays below it with its age
+  hook.textContent = s.stale ? "---" : fmt(s.hook_load_t, 2);
+  hook.dataset.value = s.hook_load_t === undefined || s.stale ? "" : s.hook_load_t;
   $(el, ".sigma").textContent = s.hook_load_sigma_t === undefined ? "no estimate yet"
+    : s.stale ? `last estimate ${fmt(s.hook_load_t, 2)} t, ${fmt(s.age_s, 1)} s ago`
     : `\u00b1 ${fmt(s.hook_load_sigma_t, 2)} t (1\u03c3)`;
   $(el, ".static").textContent = fmt(s.static_load_t, 1) + " t";
   $(el, ".daf").textContent = fmt(s.daf, 3);
@@ -104,17 +107,30 @@ function drawTrend(canvas, card) {
   }
   g.fillText(`-${(info.trend_window_s / 60).toFixed(0)} min`, left, h - 2);
   g.fillText("now", w - 26, h - 2);
-  // sigma band
-  g.fillStyle = "rgba(88,166,255,0.25)";
-  g.beginPath();
-  let started = false;
-  for (const [t, y, s] of pts) if (y !== null) { const yy = Y(y + (s || 0)); if (!started) { g.moveTo(X(t), yy); started = true; } else g.lineTo(X(t), yy); }
-  for (let i = pts.length - 1; i >= 0; i--) { const [t, y, s] = pts[i]; if (y !== null) g.lineTo(X(t), Y(y - (s || 0))); }
-  g.closePath(); g.fill();
-  for (const [col, idx, color] of [["plc", 3, "#f0883e"], ["est", 1, "#58a6ff"]]) {
-    g.strokeStyle = color; g.lineWidth = 1.5; g.beginPath();
+  // the 1-sigma band around the estimate: upper edge forwards, lower edge back
+  const band = pts.filter(p => p[1] !== null);
+  if (band.length > 1) {
+    g.fillStyle = "rgba(88,166,255,0.25)";
+    g.beginPath();
+    band.forEach(([t, y, s], i) => (i ? g.lineTo : g.moveTo).call(g, X(t), Y(y + (s || 0))));
+    for (let i = band.length - 1; i >= 0; i--) {
+      const [t, y, s] = band[i];
+      g.lineTo(X(t), Y(y - (s || 0)));
+    }
+    g.closePath();
+    g.fill();
+  }
+  // PLC-style reading, then the estimate on top
+  for (const [idx, color] of [[3, "#f0883e"], [1, "#58a6ff"]]) {
+    g.strokeStyle = color;
+    g.lineWidth = 1.5;
+    g.beginPath();
     let first = true;
-    for (const p of pts) { if (p[idx] === null) continue; if (first) { g.moveTo(X(p[0]), Y(p[idx])); first = false; } else g.lineTo(X(p[0]), Y(p[idx])); }
+    for (const p of pts) {
+      if (p[idx] === null) continue;
+      if (first) g.moveTo(X(p[0]), Y(p[idx])); else g.lineTo(X(p[0]), Y(p[idx]));
+      first = false;
+    }
     g.stroke();
   }
 }
