@@ -4,7 +4,7 @@ The protocol is JSON over a WebSocket (aiohttp's client, the library the view's 
 only four calls are needed: ``Page.navigate``, ``Runtime.evaluate``,
 ``Emulation.setDeviceMetricsOverride`` and ``Page.captureScreenshot``. Chromium runs with a
 fresh profile in the test's temporary folder, listens for DevTools on 127.0.0.1 only (a free
-port it writes to ``DevToolsActivePort``) and is killed at the end.
+port it writes to ``DevToolsActivePort``), and is killed at the end with its process group.
 """
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import itertools
 import json
 import os
 import shutil
+import signal
 import subprocess
 import time
 from pathlib import Path
@@ -25,7 +26,7 @@ CHROMIUM_FLAGS = (
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
     "--remote-debugging-address=127.0.0.1", "--remote-debugging-port=0",
-    "--hide-scrollbars", "--mute-audio",
+    "--hide-scrollbars", "--mute-audio", "--disable-breakpad", "--disable-crash-reporter",
 )
 
 
@@ -58,7 +59,8 @@ class Browser:
         self.proc = subprocess.Popen(
             [exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile_dir}",
              f"--window-size={width},{height}", "about:blank"],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+            start_new_session=True)  # its own process group: close() ends every helper
         try:
             port = self._devtools_port(Path(profile_dir) / "DevToolsActivePort", 30.0)
             self._loop.run_until_complete(self._connect(port))
@@ -147,8 +149,10 @@ class Browser:
             self._loop.run_until_complete(_close())
         finally:
             self._loop.close()
-            if self.proc.poll() is None:
-                self.proc.kill()
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
             self.proc.wait(10)
             if self.proc.stderr:
                 self.proc.stderr.close()
