@@ -10,7 +10,8 @@ publishes ``/studio_script/<crane>/hook_load_t`` in tonnes and as a share of the
 capacity, with g and the rated capacity of the configuration. The layout works on a live
 connection (``hoist-estimator view --foxglove PORT``) and on a recorded bag alike.
 
-usage: python -m hoist_estimator.ros.view.foxglove_layout [--config YAML] [--out PATH]
+usage: python -m hoist_estimator.ros.view.foxglove_layout [--config YAML] [--namespace NS]
+       [--out PATH]
 """
 from __future__ import annotations
 
@@ -25,7 +26,14 @@ WINDOW_S = 600.0
 _SCRIPT = """\
 // Hook load of crane {crane} in tonnes and as a share of its rated capacity (config: g =
 // {g} m/s^2, rated capacity {rated:g} t); written by hoist_estimator.ros.view.foxglove_layout.
-import {{ Input }} from "./types";
+// The event type is written out (the fields used of hoist_estimator/msg/HookLoadEstimate),
+// so the script compiles before the data source is connected.
+type Estimate = {{
+  hook_load: number;
+  hook_load_sigma: number;
+  static_load: number;
+  plc_load: number;
+}};
 
 type Output = {{
   hook_load_t: number;
@@ -42,8 +50,8 @@ export const output = "/studio_script/{crane}/hook_load_t";
 const T_PER_N = 1 / (1000 * {g});
 const RATED_T = {rated};
 
-export default function script(event: Input<"{topic}">): Output {{
-  const m = event.message as any;
+export default function script(event: {{ topic: string; message: Estimate }}): Output {{
+  const m = event.message;
   const t = m.hook_load * T_PER_N, s = m.hook_load_sigma * T_PER_N;
   return {{
     hook_load_t: t,
@@ -157,11 +165,14 @@ def main(argv=None) -> int:
                                              "topics (JSON).")
     ap.add_argument("--config", default=None, metavar="YAML",
                     help="configuration (default: the package's)")
+    ap.add_argument("--namespace", default="/", metavar="NS",
+                    help="namespace of the node's topics, e.g. /vessel1 (default: the root)")
     ap.add_argument("--out", default=None, metavar="PATH", help="output file (default stdout)")
     a = ap.parse_args(argv)
     from hoist_estimator.io.config import load_config
 
-    text = build_layout(load_config(a.config))
+    prefix = "/" + a.namespace.strip("/") + "/" if a.namespace.strip("/") else "/"
+    text = build_layout(load_config(a.config), topic_prefix=prefix)
     if a.out:
         with open(a.out, "w", encoding="utf-8") as f:
             f.write(text + "\n")
