@@ -11,13 +11,14 @@ namespaces linked by a bridge (:mod:`tests.ros.vessel_net`), with DDS discovery 
 
 Discovery: ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` (Fast DDS's multicast works across the
 bridge) and ``ROS_STATIC_PEERS`` with the three addresses (unicast, so the test does not depend
-on multicast). Fast DDS's shared-memory transport would carry the data past the namespaces (it
-works between any processes of one machine), so the processes use UDPv4 only
-(``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``), as processes on separate hosts would.
+on multicast). The processes use UDPv4 only (``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``), as
+processes on separate hosts would: the namespaces share /dev/shm, and Fast DDS's
+shared-memory transport must not carry the data past a cut link (with its default transports
+it did not use it between the namespaces either: the data stopped during a cut).
 
 Root is needed for the namespaces (CI runs as root). As root, a machine that refuses them
-fails the test with the command and the kernel's error; without root the test is skipped
-with that reason (under ``CI=true`` it fails instead).
+(or lacks iproute2) fails the test with the command and the error; without root the test is
+skipped with that reason (under ``CI=true`` it fails instead).
 """
 from __future__ import annotations
 
@@ -101,6 +102,8 @@ def _stamp(doc):
 @pytest.fixture
 def vessel_net():
     reason = unavailable_reason()
+    if reason and os.geteuid() == 0:
+        pytest.fail(f"network-namespace test cannot run: {reason}", pytrace=False)
     if reason:
         message = f"network-namespace test not run: {reason}"
         if os.environ.get("CI", "").lower() in ("1", "true", "yes"):

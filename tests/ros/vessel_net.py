@@ -80,7 +80,7 @@ def sweep_leftovers() -> list[str]:
 def unavailable_reason() -> str | None:
     """Why namespaces cannot be made here (not root, no ``ip``), or None."""
     if shutil.which("ip") is None:
-        return "the `ip` command (iproute2) is missing"
+        return "the `ip` command is missing (Debian: apt-get install iproute2)"
     if os.geteuid() != 0:
         return (f"network namespaces need root (CAP_SYS_ADMIN and CAP_NET_ADMIN); running as "
                 f"uid {os.geteuid()}")
