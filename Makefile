@@ -1,6 +1,7 @@
 # hoist_estimator: setup, tests, demo.
 #
-#   make setup   create .venv (pinned ROS 2 Kilted wheels + Python deps), build msg/, install
+#   make setup   create .venv (pinned ROS 2 Kilted wheels + Python deps), build msg/, install,
+#                and warm numba's cache of the model's kernels (make model-cache)
 #   make test    run the whole test suite (sets up first if needed)
 #   make browser Debian's chromium for the browser tests of `view` (make test runs it)
 #   make demo    the live node fed by the bundled sample bag (delivered with issue #5)
