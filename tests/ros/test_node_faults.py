@@ -343,7 +343,9 @@ def _alarm_text(alarms) -> str:
 
 
 def _secs(x: float, never: str) -> str:
-    return never if x == 0.0 else f"{x:.1f} s"
+    if x == 0.0:
+        return never
+    return f"{x:.1f} s" if np.isfinite(x) else f"not within {HORIZON_S:g} s"
 
 
 def _row(m) -> str:
