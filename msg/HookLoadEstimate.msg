@@ -17,6 +17,7 @@ float64 hook_load                   # [N] estimated true hook load, static + dyn
 float64 hook_load_sigma             # [N] 1-sigma uncertainty of hook_load
 float64 static_load                 # [N] estimated static part of the hook load (weight carried by this crane)
 float64 dynamic_amplification       # [-] dynamic amplification factor: max over the DAF window of hook load / static load
+                                    #     (NaN while the model settles, the first 10 s after a start)
 float64 plc_load                    # [N] what the crane PLC would display: constant correction factor x
                                     #     sum of the pins' wire forces x falls factor (thesis eq. 3.2)
 float64 corrected_load              # [N] pin readings corrected by the live sheave-friction model

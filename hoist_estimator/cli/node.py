@@ -16,14 +16,23 @@ root namespace /mru/motion, /crane/ps/hook_load, ...; with -r __ns:=/vessel1 the
 
 ROS parameters (after --ros-args, e.g. --params-file config/hook_load_estimator.params.yaml or
 -p cranes:=[ps]): config_file, cranes, plant, reorder_latency_s, max_stamp_lead_s,
-diagnostics_period_s, idle_grace_s, input_queue_depth, use_sim_time (descriptions and
-ranges in the params file). A bad value is one error line and exit 1. Ctrl-C stops it.
+diagnostics_period_s, idle_grace_s, input_queue_depth, params_file, state_file,
+state_period_s, state_max_age_s, use_sim_time (descriptions and ranges in the params file).
+A bad value is one error line and exit 1. Ctrl-C stops it.
+
+The node learns each crane's sheave friction from its winch operations. params_file starts it
+from a learned-parameters file (`calibrate --params-out`, `replay --params-out`); with
+state_file it keeps its state (static loads, friction state, learned friction, active alarms)
+in that file, written atomically every state_period_s and at shutdown, and a node started
+again with the same file resumes from it (estimates flagged re-initialising for 5 s, the
+alarms re-published).
 
 examples:
   hoist-estimator node
   hoist-estimator node --ros-args --params-file config/hook_load_estimator.params.yaml
   hoist-estimator node --ros-args -p cranes:="[ps]" -p use_sim_time:=true
   hoist-estimator node --ros-args -r __ns:=/vessel1
+  hoist-estimator node --ros-args -p state_file:=/var/lib/hoist_estimator/lift.state.yaml
 """
 
 

@@ -110,6 +110,10 @@ class EstimatorSettings:
     resume_settle_s : float
         After a resume from a snapshot, estimates are flagged ``STATUS_REINITIALIZING`` for
         this long [s] (the model re-settles under the resumed load).
+    init_settle_s : float
+        After the estimator (re)starts, the model settles into the measured vessel motion
+        from rest: the dynamic amplification (and DAF_EXCEEDED) is not evaluated for this
+        long [s].
     level : LevelFilterSettings
     plausibility : PlausibilitySettings
         The gate that holds out pin readings the physics cannot explain
@@ -130,6 +134,7 @@ class EstimatorSettings:
     operating_step_floor: float = 0.05
     innovation_window_s: float = 20.0
     resume_settle_s: float = 5.0
+    init_settle_s: float = 10.0
     level: LevelFilterSettings = LevelFilterSettings()
     plausibility: PlausibilitySettings = PlausibilitySettings()
     friction: FrictionLearningSettings = FrictionLearningSettings()
@@ -252,6 +257,7 @@ class Estimator:
         self._initialized = False
         self._resume: dict | None = None
         self._reinit_until = -math.inf
+        self._daf_from = math.inf
         self._now = -math.inf
         self._pending_issues: list[InputIssue] = []
         self._gate_issues: list[InputIssue] = []
@@ -434,6 +440,7 @@ class Estimator:
             c.pending.clear()
         self._resume = None
         self._initialized = True
+        self._daf_from = t + self.settings.init_settle_s
         return True
 
     # ------------------------------------------------------------------ restart
@@ -662,7 +669,8 @@ class Estimator:
         # 4. dynamic amplification over the window
         # each tick's hook load over its own static load: a change of the static estimate
         # (an operation, a load change) is not an amplification
-        c.daf_window.append((t, hook / static if static > 0 else float("nan")))
+        if t >= self._daf_from:      # not while the model settles after a (re)start
+            c.daf_window.append((t, hook / static if static > 0 else float("nan")))
         while c.daf_window and t - c.daf_window[0][0] > self.cfg.alarms.daf_window_s:
             c.daf_window.popleft()
         ratios = [a for _, a in c.daf_window if math.isfinite(a)]

@@ -437,6 +437,13 @@ def _learned_and_state(p: dict, log):
     if p["params_file"]:
         learned = load_parameters(p["params_file"])   # InputError: one line, exit 1
     state_file = p["state_file"]
+    if state_file:
+        folder = os.path.dirname(os.path.abspath(state_file))
+        if not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+            raise InputError(f"parameter state_file: cannot write into {folder} (a folder "
+                             f"that exists and is writable is needed)")
+        if os.path.isdir(state_file):
+            raise InputError(f"parameter state_file: {state_file} is a folder")
     if state_file and os.path.exists(state_file):
         try:
             saved, snap, written = load_state(state_file)
@@ -488,6 +495,7 @@ def run_node(args) -> int:
                       f"(cranes: {', '.join(cfg.cranes)})")
             return 1
         settings = EstimatorSettings(reorder_latency_s=float(p["reorder_latency_s"]))
+        learned, resume = _learned_and_state(p, log)   # files checked before the model loads
         try:
             plant = make_plant(cfg, cranes, p["plant"])
         except InputError as err:
@@ -496,7 +504,6 @@ def run_node(args) -> int:
         if hasattr(plant, "warm_up"):  # compile/load the kernels before any input arrives
             log.info("loading the model ...")
             plant.warm_up()
-        learned, resume = _learned_and_state(p, log)
         est = Estimator(cfg, plant, settings, learned)
         restored = []
         if resume is not None:

@@ -69,7 +69,8 @@ def test_resume_from_the_snapshot(lift):
     cold = _run(Estimator(CFG, make_plant(CFG, ["ps"], "reeving")), late)
     assert abs(cold[0].static_load_N / true0 - 1.0) > 0.03
     # no DAF_EXCEEDED from the restart
-    assert max(r.dynamic_amplification for r in recs) < CFG.alarms.daf_design
+    daf = [r.dynamic_amplification for r in recs if np.isfinite(r.dynamic_amplification)]
+    assert daf and max(daf) < CFG.alarms.daf_design
 
 
 def test_alarms_active_at_the_cut_are_restored():

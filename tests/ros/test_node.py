@@ -45,13 +45,15 @@ def _start(cmd, env):
 
 
 def _stop(proc, timeout=10):
+    """SIGINT, then read its output while it ends (a child whose pipe is full would never end
+    while the parent only waits), killed after ``timeout`` [s]."""
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-    return proc.communicate()
+    try:
+        return proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        return proc.communicate()
 
 
 def _run_live(bag, env, rate, extra=None, record_s=60.0, echo=False):

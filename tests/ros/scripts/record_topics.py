@@ -2,11 +2,17 @@
 
 usage: record_topics.py CRANE SECONDS [--ns=NAMESPACE] [--diagnostics=TOPIC]
 
+Lines go out through a writer thread, so a parent that reads the output only at the end (a
+pipe's buffer holds 64 KiB) never stalls the subscriptions: they keep taking messages while
+the writer waits.
+
 The topic names are relative: in the root namespace /crane/<c>/..., with --ns=/vessel1
 /vessel1/crane/<c>/...; --diagnostics=/diagnostics also records that topic (kind "diag").
 """
 import json
+import queue
 import sys
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -22,30 +28,49 @@ def main():
     opts = sys.argv[3:]
     ns = next((o.split("=", 1)[1] for o in opts if o.startswith("--ns=")), "")
     diag = next((o.split("=", 1)[1] for o in opts if o.startswith("--diagnostics=")), None)
+    lines: queue.Queue = queue.Queue()
+
+    def writer():
+        while (line := lines.get()) is not None:
+            sys.stdout.write(line + "\n")
+            sys.stdout.flush()
+
+    out_thread = threading.Thread(target=writer, daemon=True)
+    out_thread.start()
+    try:
+        _record(crane, seconds, ns, diag, lines.put)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        lines.put(None)
+        out_thread.join(60.0)
+
+
+def _record(crane, seconds, ns, diag, out):
     with own_node("hoist_test_recorder", namespace=ns) as n:
         def on_est(m):
-            print(json.dumps({"kind": "est", "t": m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
+            out(json.dumps({"kind": "est", "t": m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
                               "hook": m.hook_load, "static": m.static_load, "plc": m.plc_load,
                               "sigma": m.hook_load_sigma, "status": int(m.status),
                               "daf": m.dynamic_amplification, "wall": time.time(),
-                              "model_only": False}), flush=True)
+                              "model_only": False}))
 
         def on_alarm(m):
-            print(json.dumps({"kind": "alarm", "t": m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
+            out(json.dumps({"kind": "alarm", "t": m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec,
                               "code": m.code, "level": m.level, "message": m.message,
-                              "wall": time.time()}), flush=True)
+                              "wall": time.time()}))
         def on_diag(m):
             for st in m.status:
-                print(json.dumps({"kind": "diag", "name": st.name, "level": int(st.level[0]),
+                out(json.dumps({"kind": "diag", "name": st.name, "level": int(st.level[0]),
                                   "message": st.message,
-                                  "values": {kv.key: kv.value for kv in st.values}}), flush=True)
+                                  "values": {kv.key: kv.value for kv in st.values}}))
         n.create_subscription(HookLoadEstimate, f"crane/{crane}/hook_load", on_est, estimate_qos())
         n.create_subscription(HookLoadAlarm, f"crane/{crane}/alarm", on_alarm, alarm_qos())
         if diag:
             n.create_subscription(DiagnosticArray, diag, on_diag, diagnostics_qos())
         ex = SingleThreadedExecutor(context=n.context)
         ex.add_node(n)
-        print(json.dumps({"kind": "ready"}), flush=True)
+        out(json.dumps({"kind": "ready"}))
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             ex.spin_once(timeout_sec=0.05)
