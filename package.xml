@@ -37,6 +37,9 @@
        rosbags>=0.11,<0.12 in requirements.txt); lz4 for lz4-compressed bags -->
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-lz4</exec_depend>
+  <!-- the live view: its web server, and the Foxglove SDK's WebSocket server (pip) -->
+  <exec_depend>python3-aiohttp</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <!-- the bag tests read bags back with mcap + mcap-ros2-support too (no rosdep keys) -->

@@ -13,6 +13,8 @@ setup(
     version="0.1.0",
     description="Live hook-load estimation for offshore heavy-lift crane vessels",
     packages=find_packages(include=["hoist_estimator", "hoist_estimator.*"]),
+    # the live view's page (served from the package, no CDN)
+    package_data={"hoist_estimator.ros.view": ["static/*"]},
     python_requires=">=3.10",
     install_requires=[
         "numpy>=2.0",
@@ -24,9 +26,10 @@ setup(
         "mcap-ros2-support>=0.5",
         "matplotlib>=3.8",
     ],
+    extras_require={"view": ["aiohttp>=3.9", "foxglove-sdk>=0.30"]},
     data_files=[
         ("share/hoist_estimator/msg", sorted(glob("msg/*.msg"))),
-        ("share/hoist_estimator/config", sorted(glob("config/*.yaml"))),
+        ("share/hoist_estimator/config", sorted(glob("config/*.yaml") + glob("config/*.json"))),
     ],
     entry_points={"console_scripts": ["hoist-estimator = hoist_estimator.cli:main"]},
 )

@@ -92,6 +92,10 @@ class EstimatorSettings:
         Time constant [s] with which the model's carried static load follows the estimated
         one while the winches move (plants with ``carry``; 0: the model keeps its hung load).
         A load picked up during a hoist then loads the model's sheaves as the real ones.
+    idle_follow_s : float
+        After the static filter moved a common change of the pins into the load while idle
+        (``LevelFilterSettings.b_common_limit``), the model carries the estimated load for
+        this long [s] (0: only while the winches move).
     operating_sigma_rel : float
         1-sigma of the static level while the winches move and until the operation is
         attributed, as a fraction of the model's
@@ -130,6 +134,7 @@ class EstimatorSettings:
     reset_band: tuple[float, float] = (0.8, 1.25)
     winch_speed_threshold_m_s: float = 0.01
     load_follow_tau_s: float = 4.0
+    idle_follow_s: float = 30.0
     operating_sigma_rel: float = 0.2
     operating_step_floor: float = 0.05
     innovation_window_s: float = 20.0
@@ -432,9 +437,10 @@ class Estimator:
                 # the pin factors carry the crane's correction ratio over the model's new one
                 model = self.plant.output(c.name)
                 f_model = model.fall_force_N / c.falls
-                for i, ratio in enumerate(saved.get("crane_ratio", [])[:c.n_sensors]):
-                    if f_model > 0 and i < model.pin_wire_force_N.size:
-                        c.filter.x[1 + i] = float(ratio) / (model.pin_wire_force_N[i] / f_model)
+                b = [float(ratio) / (model.pin_wire_force_N[i] / f_model)
+                     for i, ratio in enumerate(saved.get("crane_ratio", [])[:c.n_sensors])
+                     if f_model > 0 and i < model.pin_wire_force_N.size]
+                c.filter.set_pin_factors(b)
                 self._reinit_until = t + self.settings.resume_settle_s
             c.history.clear()
             c.pending.clear()
@@ -528,13 +534,19 @@ class Estimator:
         return out
 
     def _follow(self, t: float, recs: dict[str, tuple[HookLoadEstimateRecord, float]]) -> None:
-        """Let the model carry the estimated static loads (first-order lag, while operating);
+        """Let the model carry the estimated static loads (first-order lag, while operating
+        and for ``idle_follow_s`` after the static filter saw the load move while idle, so
+        that the model's stuck sheaves pass the change to its pins as the crane's do);
         ``recs``: per crane, this tick's estimate and the model's static hook load [N]."""
         tau = self.settings.load_follow_tau_s
         carry = getattr(self.plant, "carry", None)
         if carry is None or tau <= 0 or not recs:
             return
-        if not any(r.winch_mode != WINCH_IDLE for r, _ in recs.values()):
+        moved = any(t - self._cranes[name].filter.load_moved_s < s_idle
+                    for name in recs if self._cranes[name].filter is not None) \
+            if (s_idle := self.settings.idle_follow_s) > 0 else False
+        if not moved and not any(r.winch_mode != WINCH_IDLE for r, _ in recs.values()):
+            self._last_follow = -math.inf
             return
         dt = t - self._last_follow if math.isfinite(self._last_follow) else 0.0
         a = 1.0 - math.exp(-max(dt, 0.0) / tau)

@@ -65,6 +65,12 @@ class LevelFilterSettings:
     attribution_threshold : float
         Relative change of f across an operation below which it counts as the model's
         friction error (moved into the b_i) [-].
+    b_common_limit : float
+        While idle, the pin factors' common change since the last operation (their mean
+        against its value then) beyond this is a load change, not friction: a load that
+        grows slowly (ballast, water in a module) moves both pins together and the random
+        walk of the b_i would otherwise take it [-]. The drift the friction state really has
+        under the waves is a few tenths of a percent.
     """
 
     q_rel_per_sqrt_s: float = 0.00002
@@ -76,6 +82,7 @@ class LevelFilterSettings:
     b_sigma0: float = 0.003
     settle_s: float = 12.0
     attribution_threshold: float = 0.015
+    b_common_limit: float = 0.01
 
 
 class CraneLoadFilter:
@@ -115,6 +122,8 @@ class CraneLoadFilter:
         self.rule = None
         self._c_pre: float | None = None
         self._b_pre = 1.0
+        self._b_anchor = 1.0
+        self.load_moved_s = -math.inf
         self._c_now = float("nan")
 
     @property
@@ -138,8 +147,16 @@ class CraneLoadFilter:
         self.P[:, 0] = 0.0
         self.P[0, 0] = (sigma_rel * f_N) ** 2
         self._f_pre = self._p_pre = self._op_end = self._c_pre = None
+        self._b_anchor = float(np.mean(self.x[1:]))
         self._beyond_since = None
         self.fast = False
+
+    def set_pin_factors(self, b) -> None:
+        """Set the pin factors b_i [-] (a resume from a snapshot); they are the reference of
+        the common-change test from now on."""
+        b = np.asarray(b, dtype=float)
+        self.x[1:1 + b.size] = b
+        self._b_anchor = float(np.mean(self.x[1:]))
 
     def rescale_pins(self, factor: float) -> None:
         """Multiply every pin factor b_i by ``factor`` (and their uncertainty with them): the
@@ -151,6 +168,7 @@ class CraneLoadFilter:
         self.P[1:, :] *= factor
         self.P[:, 1:] *= factor
         self._b_pre *= factor
+        self._b_anchor *= factor
 
     @property
     def model_level(self) -> float:
@@ -217,8 +235,19 @@ class CraneLoadFilter:
             self.P[0, 0] = self._p_pre
             for i in range(1, self.n + 1):
                 self.P[i, i] = var_b[i - 1] + self.s.b_sigma0 ** 2
+        self._b_anchor = float(np.mean(self.x[1:]))
         self.attributions.append((t_s, change, friction))
         self._f_pre = self._p_pre = self._op_end = self._c_pre = None
+
+    def _common_change(self, t_s: float) -> None:
+        """Once the pin factors' common change passes ``b_common_limit``, move all of it
+        into f (a load change)."""
+        m = float(np.mean(self.x[1:])) / self._b_anchor
+        if abs(m - 1.0) <= self.s.b_common_limit:
+            return
+        self.x[1:] /= m
+        self.x[0] *= m
+        self.load_moved_s = t_s
 
     def update(self, t_s: float, sensor_id: int, c: float, z: float, r: float,
                operating: bool = False) -> float:
@@ -240,6 +269,8 @@ class CraneLoadFilter:
         self.P -= np.outer(k, PH)
         self.P = 0.5 * (self.P + self.P.T)
         norm = nu / math.sqrt(S)
+        if not operating and self._f_pre is None and self.s.b_common_limit > 0:
+            self._common_change(t_s)
         if abs(norm) > self.s.inflate_sigma:
             if self._beyond_since is None:
                 self._beyond_since = t_s
