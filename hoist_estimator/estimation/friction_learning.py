@@ -127,7 +127,7 @@ class FrictionLearningSettings:
     drift_log_sigma: float = 0.01
     min_operations: int = 2
     converged_log_sigma: float = 0.06
-    alarm_bounds: tuple[float, float] = (0.3, 3.0)
+    alarm_bounds: tuple[float, float] = (0.25, 4.0)
 
     def __post_init__(self) -> None:
         lo, hi = self.scale_bounds

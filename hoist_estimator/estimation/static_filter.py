@@ -69,8 +69,14 @@ class LevelFilterSettings:
         While idle, the pin factors' common change since the last operation (their mean
         against its value then) beyond this is a load change, not friction: a load that
         grows slowly (ballast, water in a module) moves both pins together and the random
-        walk of the b_i would otherwise take it [-]. The drift the friction state really has
-        under the waves is a few tenths of a percent.
+        walk of the b_i would otherwise take it [-]. The friction state's own drift under the
+        waves reaches 1-2 % where the crane's static friction is far from the config's
+        ratio to the kinetic (a 1 % limit moved such drift into the load in 41 of 346
+        operations of the friction-learning study; 2.5 % in none).
+    b_common_track, b_common_track_s : float
+        Once a load change has been detected, further common changes beyond
+        ``b_common_track`` [-] follow it into the load for ``b_common_track_s`` [s] (the rest
+        of a ramp).
     """
 
     q_rel_per_sqrt_s: float = 0.00002
@@ -82,7 +88,9 @@ class LevelFilterSettings:
     b_sigma0: float = 0.003
     settle_s: float = 12.0
     attribution_threshold: float = 0.015
-    b_common_limit: float = 0.01
+    b_common_limit: float = 0.025
+    b_common_track: float = 0.005
+    b_common_track_s: float = 30.0
 
 
 class CraneLoadFilter:
@@ -243,7 +251,8 @@ class CraneLoadFilter:
         """Once the pin factors' common change passes ``b_common_limit``, move all of it
         into f (a load change)."""
         m = float(np.mean(self.x[1:])) / self._b_anchor
-        if abs(m - 1.0) <= self.s.b_common_limit:
+        tracking = t_s - self.load_moved_s < self.s.b_common_track_s
+        if abs(m - 1.0) <= (self.s.b_common_track if tracking else self.s.b_common_limit):
             return
         self.x[1:] /= m
         self.x[0] *= m
