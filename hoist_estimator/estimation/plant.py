@@ -130,6 +130,16 @@ class ReevingPlant:
     def set_friction(self, crane: str, mu_kin: float, mu_stat: float) -> None:
         self._models[crane].set_friction(mu_kin, mu_stat)
 
+    def warm_up(self) -> None:
+        """Step every crane's model once with the config's load (loads the compiled kernels
+        before the first input; the first real tick hangs the estimated load anyway)."""
+        g = self.cfg.gravity_m_per_s2
+        load = (self.cfg.load.mass_t + self.cfg.load.rigging_mass_t) * 1000.0 * g
+        zero = {c: np.zeros(len(self.cfg.cranes[c].reeving.winches)) for c in self.cranes}
+        self.reset(0.0, {c: load / len(self.cranes) for c in self.cranes}, zero)
+        self.advance(0.1, None, zero)
+        self._t = 0.0
+
     def advance(self, t_s, vessel, payout_m) -> None:
         dt = float(t_s) - self._t
         if dt <= 0.0:
