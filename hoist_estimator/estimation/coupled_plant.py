@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from hoist_estimator.estimation.plant import PlantOutput
+from hoist_estimator.estimation.plant import PlantOutput, warm_up_inputs
 from hoist_estimator.io.config import Config
 from hoist_estimator.models import coupled_lift, crane_config
 
@@ -51,10 +51,7 @@ class CoupledPlant:
     def warm_up(self) -> None:
         """Build and step the model once with the config's load (loads the compiled kernels,
         ~5 s in a fresh process), so that the first real tick does not stall the inputs."""
-        g = self.cfg.gravity_m_per_s2
-        load = (self.cfg.load.mass_t + self.cfg.load.rigging_mass_t) * 1000.0 * g
-        share = {c: load / len(self.cranes) for c in self.cranes}
-        zero = {c: np.zeros(len(self.cfg.cranes[c].reeving.winches)) for c in self.cranes}
+        share, zero = warm_up_inputs(self.cfg, self.cranes)
         self.reset(0.0, share, zero)
         self.advance(0.1, None, zero)
         self._lift = None

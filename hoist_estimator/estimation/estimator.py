@@ -255,6 +255,7 @@ class Estimator:
                 plc_cf=c.pins.plc_correction_factor,
                 noise_wire_N=c.pins.noise_std_N * 0.5 / math.cos(c.pins.beta_rad))
             self._cranes[name].friction = self._friction_prior(name, learned)
+            self._apply_friction(self._cranes[name])   # a learned prior: the plant runs it
             self._cranes[name].gate = PinGate(2, settings.plausibility)
         self._mru: MruSample | None = None
         self._last_tick = -math.inf
@@ -277,16 +278,11 @@ class Estimator:
             fl = FrictionLearner.from_prior(fc.mu_kin, fc.mu_stat, self.settings.friction,
                                             mu_kin=prior.mu_kin, log_sigma=prior.log_sigma,
                                             operations=prior.operations)
-        if (fl.scale != 1.0 and fc.mu_kin > 0
-                and self.cfg.effects.is_enabled("sheave_friction")):
-            set_friction = getattr(self.plant, "set_friction", None)
-            if set_friction is not None:
-                set_friction(crane, fl.mu_kin, fl.mu_stat)
-                self._cranes[crane].model_scale = fl.scale
         return fl
 
     def _apply_friction(self, c: _Crane) -> None:
-        """At the start of an operation: the plant runs the crane with the learned friction."""
+        """At the start of an operation (and for a prior from a parameters file): the plant
+        runs the crane with the learned friction."""
         fl = c.friction
         set_friction = getattr(self.plant, "set_friction", None)
         if (set_friction is None or fl.scale == c.model_scale or fl.mu_kin_config <= 0

@@ -24,7 +24,7 @@ import numpy as np
 from hoist_estimator.io.config import Config
 from hoist_estimator.models import crane_config, reeving_model
 
-__all__ = ["PlantOutput", "Plant", "ReevingPlant"]
+__all__ = ["PlantOutput", "Plant", "ReevingPlant", "warm_up_inputs"]
 
 
 @dataclass(frozen=True)
@@ -88,6 +88,16 @@ class Plant(Protocol):
         :meth:`reset`); the estimator sets what it has learned of the crane."""
 
 
+def warm_up_inputs(cfg: Config, cranes) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """What a plant's ``warm_up`` hangs and pays out: the config's load (and rigging) shared
+    equally by ``cranes`` [N], and zero winch payouts [m]."""
+    g = cfg.gravity_m_per_s2
+    load = (cfg.load.mass_t + cfg.load.rigging_mass_t) * 1000.0 * g
+    share = {c: load / len(cranes) for c in cranes}
+    zero = {c: np.zeros(len(cfg.cranes[c].reeving.winches)) for c in cranes}
+    return share, zero
+
+
 class ReevingPlant:
     """Each crane's reeving model with the block and load hanging as one mass; vessel at rest.
 
@@ -133,10 +143,8 @@ class ReevingPlant:
     def warm_up(self) -> None:
         """Step every crane's model once with the config's load (loads the compiled kernels
         before the first input; the first real tick hangs the estimated load anyway)."""
-        g = self.cfg.gravity_m_per_s2
-        load = (self.cfg.load.mass_t + self.cfg.load.rigging_mass_t) * 1000.0 * g
-        zero = {c: np.zeros(len(self.cfg.cranes[c].reeving.winches)) for c in self.cranes}
-        self.reset(0.0, {c: load / len(self.cranes) for c in self.cranes}, zero)
+        share, zero = warm_up_inputs(self.cfg, self.cranes)
+        self.reset(0.0, share, zero)
         self.advance(0.1, None, zero)
         self._t = 0.0
 
