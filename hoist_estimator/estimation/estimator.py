@@ -220,7 +220,6 @@ class _Crane:
     was_operating: bool = False
     fold_from: float | None = None  # the model's c before a friction change [-]
     gate: PinGate | None = None
-    quarantined: set = field(default_factory=set)   # pins whose last reading was held out
 
 
 class Estimator:
@@ -599,12 +598,10 @@ class Estimator:
             verdict = c.gate.check(p.t_s, p.sensor_id, p.pin_force_N, implied, filt.f, sig_rel,
                                    operating or filt.awaiting_attribution)
             if not verdict.accept:
-                c.quarantined.add(p.sensor_id)
                 self._gate_issues.append(InputIssue(
                     p.t_s, Source("pin", c.name, p.sensor_id), c.name, "pin_force_N",
                     f"{verdict.reason}: held out", verdict.deviation, verdict.limit))
                 continue
-            c.quarantined.discard(p.sensor_id)
             norm = filt.update(p.t_s, p.sensor_id, ci, z, r, operating)
             # the innovations' own scale: where the model's dynamics or friction state differ
             # from the crane's more than the filter assumes, the sigma widens with them
@@ -617,7 +614,6 @@ class Estimator:
         if c.gate.persistent_change(t):
             # every pin has shown another level for longer than any glitch: a real change
             filt.reseed(c.gate.accepted_level(), 0.003)
-            c.quarantined.clear()
         n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
         f_now = model.fall_force_N / c.falls
         c_model = (float(np.mean(model.pin_wire_force_N[:n_pins])) / f_now
@@ -647,7 +643,7 @@ class Estimator:
         f_model = model.fall_force_N / c.falls
         fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= s.pin_max_age_s}
         plc_pins = [p for p in fresh.values()]          # the PLC reads what the pins say
-        fresh = {sid: p for sid, p in fresh.items() if sid not in c.quarantined}
+        fresh = {sid: p for sid, p in fresh.items() if not c.gate.held_out(sid)}
         corr, wires, resid = [], [], []
         fs = f_static / f_static_model if f_static_model > 0 else 1.0
         for sid in range(1, c.n_sensors + 1):

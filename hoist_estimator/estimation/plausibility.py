@@ -116,7 +116,6 @@ class PinGate:
                  ) -> None:
         self.s = settings
         self._pins = {sid: _PinState() for sid in range(1, n_sensors + 1)}
-        self.quarantined = 0
         self._accepted_level = math.nan
 
     def _state(self, sensor_id: int) -> _PinState:
@@ -198,7 +197,6 @@ class PinGate:
         if math.isfinite(st.last_implied):
             st.held_sum_N += st.last_implied
             st.held_n += 1
-        self.quarantined += 1
         return PinVerdict(False, reason, dev, limit)
 
     def persistent_change(self, t_s: float) -> bool:
@@ -229,8 +227,6 @@ class PinGate:
         out); NaN before."""
         return self._accepted_level
 
-    def any_quarantined(self) -> bool:
-        return any(p.bad_since is not None for p in self._pins.values())
-
-    def all_quarantined(self) -> bool:
-        return all(p.bad_since is not None for p in self._pins.values())
+    def held_out(self, sensor_id: int) -> bool:
+        """The pin's latest reading was held out (it stays so until one is accepted)."""
+        return self._state(sensor_id).bad_since is not None

@@ -128,7 +128,6 @@ class CraneLoadFilter:
         #: ``crane_level`` the crane's own as the pins show it if the load did not change
         #: (``b_before c_after (1 + change)``).
         self.rule = None
-        self._c_pre: float | None = None
         self._b_pre = 1.0
         self._b_anchor = 1.0
         self.load_moved_s = -math.inf
@@ -154,7 +153,7 @@ class CraneLoadFilter:
         self.P[0, :] = 0.0
         self.P[:, 0] = 0.0
         self.P[0, 0] = (sigma_rel * f_N) ** 2
-        self._f_pre = self._p_pre = self._op_end = self._c_pre = None
+        self._f_pre = self._p_pre = self._op_end = None
         self._b_anchor = float(np.mean(self.x[1:]))
         self._beyond_since = None
         self.fast = False
@@ -206,7 +205,6 @@ class CraneLoadFilter:
         if operating and not self._operating:
             if self._f_pre is None:  # a new operation (not one resumed before the decision)
                 self._f_pre, self._p_pre = self.f, self.f_var
-                self._c_pre = self._c_now if math.isfinite(self._c_now) else None
                 self._b_pre = float(np.mean(self.x[1:]))
             self._op_end = None
         if not operating and self._operating:
@@ -245,7 +243,7 @@ class CraneLoadFilter:
                 self.P[i, i] = var_b[i - 1] + self.s.b_sigma0 ** 2
         self._b_anchor = float(np.mean(self.x[1:]))
         self.attributions.append((t_s, change, friction))
-        self._f_pre = self._p_pre = self._op_end = self._c_pre = None
+        self._f_pre = self._p_pre = self._op_end = None
 
     def _common_change(self, t_s: float) -> None:
         """Once the pin factors' common change passes ``b_common_limit``, move all of it
