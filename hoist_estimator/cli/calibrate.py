@@ -46,6 +46,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "--params and the node's params_file)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace an existing --params-out (only a parameters file)")
+    from hoist_estimator.cli._topics import add_topics_argument
+
+    add_topics_argument(p)
     p.add_argument("--json", action="store_true", help="print the results as JSON")
 
 
@@ -62,8 +65,10 @@ def run(args: argparse.Namespace) -> int:
         if args.no_fit:
             raise InputError("--params-out needs the friction fit: drop --no-fit")
         check_params_out(args.params_out, args.overwrite, [args.bag, args.config])
+    from hoist_estimator.cli._topics import topic_map
+
     cfg = load_config(args.config)
-    rec = read_recording(args.bag)
+    rec = read_recording(args.bag, topics=topic_map(args.topics, cfg))
     cranes = list(dict.fromkeys(args.crane)) if args.crane else [
         c for c in rec.cranes if c in cfg.cranes]
     unknown = [c for c in cranes if c not in cfg.cranes]

@@ -84,6 +84,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--settle", type=float, default=None, metavar="S",
                    help="model settling time dropped at the start [s] (default: 0 when the bag "
                         "starts with the vessel at rest, else 120)")
+    from hoist_estimator.cli._topics import add_topics_argument
+
+    add_topics_argument(p)
 
 
 def _settings(args: argparse.Namespace):
@@ -160,7 +163,9 @@ def run(args: argparse.Namespace) -> int:
     cranes = lift_cranes(cfg, args.cranes)
     if args.report is not None:
         _check_report_dir(args.report, [args.bag, args.config])
-    rec = read_recording(args.bag)  # sensor topics only: never the truth
+    from hoist_estimator.cli._topics import topic_map
+
+    rec = read_recording(args.bag, topics=topic_map(args.topics, cfg))  # sensors only: no truth
     _check_recording(rec, cfg, args.bag, cranes, args.cranes is not None)
 
     def progress(message: str) -> None:

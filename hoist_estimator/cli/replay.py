@@ -26,6 +26,12 @@ The estimator learns each crane's sheave friction from its operations (the summa
 --params starts it from a learned-parameters file (from `calibrate --params-out`, an earlier
 `replay --params-out`, or a node's state file); --params-out writes what it learned.
 
+--topics FILE: where the inputs are in the bag and in which message types (a topic map, e.g.
+the node's parameters file for a vessel whose sensors publish sensor_msgs/Imu,
+WrenchStamped, JointState: config/hook_load_estimator.standard_messages.params.yaml); the same
+adapters as the node's. A message without a header stamp is stamped with its log time (the
+summary counts them).
+
 --live: publish the bag's sensor topics onto DDS at their recorded timing (x --rate) for a
 running node (`hoist-estimator node`), like `hoist-estimator play`.
 
@@ -36,12 +42,14 @@ examples:
   hoist-estimator replay lift_bag --plot lift.png
   hoist-estimator replay lift_bag --params ps.yaml --params-out ps.yaml --overwrite
   hoist-estimator replay lift_bag --live --rate 2
+  hoist-estimator replay std_bag --topics config/hook_load_estimator.standard_messages.params.yaml
 
 JSON: {"bag", "duration_s", "ticks", "wall_s", "real_time_factor", "alarms": [...],
 "cranes": {<crane>: {"static_load_t" (final), "hook_load_mean_t", "plc_load_mean_t",
 "errors": {hook_load_rms_percent, plc_load_rms_percent, static_load_rms_N, ...} (with truth),
 "friction": {mu_kin, mu_stat, scale (x the config's), scale_sigma_percent, state, operations,
-load_changes}}}}
+load_changes}}}, "inputs" (with --topics): {"receive_time_stamped": {topic: count},
+"adapter_issues": {topic: {"count", "last"}}}}
 """
 
 #: First line of a learned-parameters file (what --overwrite may replace).
@@ -83,6 +91,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params-out", default=None, metavar="YAML",
                    help="write what the estimator learned (its friction) as a parameters file")
     add_cranes_argument(p)
+    from hoist_estimator.cli._topics import add_topics_argument
+
+    add_topics_argument(p)
     p.add_argument("--live", action="store_true",
                    help="publish the sensor topics onto DDS instead (for a running node)")
     p.add_argument("--rate", type=float, default=1.0, metavar="R",
@@ -102,7 +113,17 @@ def run(args: argparse.Namespace) -> int:
             if value is not None:
                 raise InputError(f"{option} applies to the offline replay, not to --live")
         from hoist_estimator.cli.play import run as play_run
-        ns = argparse.Namespace(bag=args.bag, rate=args.rate, topics=None, clock=False,
+        played = None
+        if args.topics is not None:  # the map's input topics, as they are named in a bag
+            from hoist_estimator.cli._topics import topic_map
+            from hoist_estimator.io.config import load_config
+            from hoist_estimator.io.topic_map import bag_topic
+
+            tmap = topic_map(args.topics, load_config(args.config))
+            played = sorted({bag_topic(a.topic) for a in tmap.adapters()}
+                            | {bag_topic(t) for t in [tmap.own_mru_topic()] if t}
+                            | {"/crane/*/load_pin", "/crane/*/state"})
+        ns = argparse.Namespace(bag=args.bag, rate=args.rate, topics=played, clock=False,
                                 loop=False, delay=0.0, wait_subscribers=5.0, json=args.json)
         return play_run(ns)
     import time
@@ -128,9 +149,11 @@ def run(args: argparse.Namespace) -> int:
         from hoist_estimator.estimation.crane_parameters import load_parameters
 
         learned = load_parameters(args.params)
+    from hoist_estimator.cli._topics import topic_map
+
     cfg = load_config(args.config)
     cranes = lift_cranes(cfg, args.cranes)
-    full = read_recording(args.bag, include_truth=True)
+    full = read_recording(args.bag, include_truth=True, topics=topic_map(args.topics, cfg))
     rec = full.without_truth()  # the estimator never sees /truth
     check_lift_matches_bag(rec, cfg, cranes, args.bag, args.cranes is not None)
     check_pins(rec, cfg, cranes, args.bag)
@@ -170,6 +193,10 @@ def run(args: argparse.Namespace) -> int:
             "mu_kin": fl.mu_kin, "mu_stat": fl.mu_stat, "scale": fl.scale,
             "scale_sigma_percent": 100.0 * fl.log_sigma, "state": fl.state,
             "operations": fl.operations, "load_changes": fl.load_changes}
+    if "receive_time_stamped" in full.meta:  # read through the adapters (--topics)
+        summary["inputs"] = {"receive_time_stamped": full.meta["receive_time_stamped"],
+                             "adapter_issues": {t: {"count": n, "last": text} for t, (n, text)
+                                                in full.meta["adapter_issues"].items()}}
     _write_outputs(args, result, rec.t0_ns, truth, g)
     if args.params_out is not None:
         from hoist_estimator.estimation.crane_parameters import save_parameters
@@ -278,6 +305,11 @@ def _print(summary: dict) -> None:
                   f"from {fr['operations']} operations, {fr['load_changes']} load changes")
     if summary.get("params_out"):
         print(f"  learned parameters written to {summary['params_out']}")
+    inputs = summary.get("inputs", {})
+    for topic, n in inputs.get("receive_time_stamped", {}).items():
+        print(f"  {topic}: {n} messages without a header stamp, stamped with their log time")
+    for topic, issue in inputs.get("adapter_issues", {}).items():
+        print(f"  {topic}: {issue['count']} messages with a problem, the last: {issue['last']}")
     print(f"  alarms: {len(summary['alarms'])}")
     for a in summary["alarms"][:20]:
         print(f"    t={a['t_s']:8.1f} s {a['crane']} {a['code']} level {a['level']}: {a['message']}")

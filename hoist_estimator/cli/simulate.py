@@ -33,6 +33,18 @@ Scenarios:
                 lands again: the hook load follows the payout through the rope's stiffness.
                 Sheltered water only (e.g. --hs 0.1 --tp 5); needs --duration >= 159 s
 
+--standard-messages writes the sensors in the standard ROS message types a vessel's graph
+publishes (the inputs of config/hook_load_estimator.standard_messages.params.yaml) instead:
+
+  /mru/imu                  sensor_msgs/Imu (orientation from roll and pitch, body rates)
+  /mru/heave                nav_msgs/Odometry (pose z = heave, twist z = heave rate)
+  /crane/<c>/load_cell_<n>  geometry_msgs/WrenchStamped per pin (force z = pin force [N])
+  /crane/<c>/joint_states   sensor_msgs/JointState (<c>_winch_lf.. payout and speed; <c>_boom,
+                            <c>_slew, <c>_hoist_length)
+
+The MRU's accelerations have no field in these types and are not written (replay --topics
+with that file reads the bag).
+
 The same seed gives the same bag. --effects takes effect names separated by commas
 (sheave_friction, nonlinear_wire_stiffness, wire_damping, block_rotation, boom_flexibility,
 sensor_dynamics, pin_calibration); an empty string means none; without the option the config's
@@ -44,6 +56,7 @@ examples:
   hoist-estimator simulate --scenario crane_ops --cranes ps \\
       --effects sheave_friction,block_rotation --heading 90 --seed 3 --out ops_bag --overwrite
   hoist-estimator simulate --effects "" --storage sqlite3 --out calm_bag --json
+  hoist-estimator simulate --scenario crane_ops --standard-messages --out std_bag
 
 JSON: {"bag", "storage", "scenario", "cranes", "effects", "duration_s", "seed", "sea_state":
 {"hs_m", "tp_s", "gamma", "heading_deg"}, "topics": {topic: message count},
@@ -82,6 +95,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="replace an existing bag (only a bag folder: nothing else is replaced)")
     p.add_argument("--config", default=None, metavar="YAML",
                    help="configuration file (default: config/thialf_dual_4x20.yaml)")
+    p.add_argument("--standard-messages", action="store_true",
+                   help="write the sensors as sensor_msgs/Imu + nav_msgs/Odometry heave, "
+                        "geometry_msgs/WrenchStamped load cells and sensor_msgs/JointState "
+                        "winches (see above) instead of the package's own messages")
     p.add_argument("--json", action="store_true", help="print a summary as JSON")
 
 
@@ -132,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
     if tty:
         print(file=sys.stderr)
     write_recording(rec, args.out, storage=args.storage, overwrite=args.overwrite,
-                    progress=progress("writing   "))
+                    progress=progress("writing   "), standard_messages=args.standard_messages)
     if tty:
         print(file=sys.stderr)
     info = open_bag(args.out, verify=False)

@@ -18,12 +18,15 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from hoist_estimator.errors import BagError
+from hoist_estimator.estimation.records import MruSample, PinSample
 from hoist_estimator.io.bags import BagWriter, open_bag, read_messages
+from hoist_estimator.io.topic_map import TopicMap, bag_topic
 from hoist_estimator.io.typestore import build_typestore, make_message
 from hoist_estimator.simulation.recording import (CraneStateStream, MruStream, PinStream,
                                                   Recording, TruthStream)
 
-__all__ = ["MRU_TOPIC", "pin_topic", "state_topic", "truth_topic", "write_recording",
+__all__ = ["MRU_TOPIC", "STANDARD_TOPICS", "pin_topic", "state_topic", "truth_topic",
+           "load_cell_topic", "joint_state_topic", "winch_joint_names", "write_recording",
            "read_recording"]
 
 MRU_TOPIC = "/mru/motion"
@@ -51,10 +54,11 @@ def _ns(t0_ns: int, t_s: np.ndarray) -> np.ndarray:
     return t0_ns + np.round(np.asarray(t_s, dtype=float) * 1e9).astype(np.int64)
 
 
-def _streams(rec: Recording, ts) -> list[Iterator[tuple[int, int, str, object]]]:
+def _streams(rec: Recording, ts, standard_messages: bool = False
+             ) -> list[Iterator[tuple[int, int, str, object]]]:
     """One lazy iterator of (t_ns, stream, topic, msg) per stream, each in time order."""
-    streams = []
-    if rec.mru is not None:
+    streams = _standard_sensor_streams(rec, ts) if standard_messages else []
+    if rec.mru is not None and not standard_messages:
         m = rec.mru
         stamps = _ns(rec.t0_ns, m.t_s)
 
@@ -67,7 +71,7 @@ def _streams(rec: Recording, ts) -> list[Iterator[tuple[int, int, str, object]]]
                     pitch_rate=float(m.pitch_rate[k]), heave_accel=float(m.heave_accel[k]),
                     roll_accel=float(m.roll_accel[k]), pitch_accel=float(m.pitch_accel[k]))
         streams.append(mru_gen())
-    for p in rec.pins:
+    for p in ([] if standard_messages else rec.pins):
         stamps = _ns(rec.t0_ns, p.t_s)
 
         def pin_gen(p=p, stamps=stamps):
@@ -78,7 +82,7 @@ def _streams(rec: Recording, ts) -> list[Iterator[tuple[int, int, str, object]]]
                                                    sensor_id=p.sensor_id,
                                                    pin_force=float(p.pin_force_N[k]))
         streams.append(pin_gen())
-    for s in rec.states:
+    for s in ([] if standard_messages else rec.states):
         stamps = _ns(rec.t0_ns, s.t_s)
 
         def state_gen(s=s, stamps=stamps):
@@ -107,7 +111,8 @@ def _streams(rec: Recording, ts) -> list[Iterator[tuple[int, int, str, object]]]
 
 def write_recording(rec: Recording, path: str | os.PathLike[str], *, storage: str = "mcap",
                     overwrite: bool = False, truth_rate_hz: float | None = 10.0,
-                    progress: Callable[[float], None] | None = None) -> None:
+                    progress: Callable[[float], None] | None = None,
+                    standard_messages: bool = False) -> None:
     """Write a recording as a rosbag2 bag (atomic: nothing half-written on error).
 
     Parameters
@@ -118,6 +123,17 @@ def write_recording(rec: Recording, path: str | os.PathLike[str], *, storage: st
     overwrite : replace an existing bag
     truth_rate_hz : truth is decimated to this rate (None: as simulated)
     progress : callable(fraction), optional
+    standard_messages : bool
+        Write the sensors as a vessel's ROS 2 graph publishes them (:data:`STANDARD_TOPICS`),
+        for the topic map ``config/hook_load_estimator.standard_messages.params.yaml``:
+        ``/mru/imu`` (sensor_msgs/Imu: orientation from roll and pitch, yaw 0; body rates
+        from the roll and pitch rates; linear acceleration not given, its covariance[0] = -1
+        as Imu.msg asks), ``/mru/heave`` (nav_msgs/Odometry: pose z = heave, twist z = heave
+        rate), ``/crane/<c>/load_cell_<id>`` (geometry_msgs/WrenchStamped, force z = the pin
+        force) and ``/crane/<c>/joint_states`` (sensor_msgs/JointState: ``<c>_winch_<lf|rf|
+        lr|rr>`` position = payout, velocity = speed; ``<c>_boom``, ``<c>_slew``,
+        ``<c>_hoist_length`` positions). The MRU's accelerations have no place in these
+        messages and are not written.
     """
     ts = build_typestore()
     if truth_rate_hz is not None:
@@ -126,22 +142,121 @@ def write_recording(rec: Recording, path: str | os.PathLike[str], *, storage: st
         + sum(s.t_s.size for s in rec.states) + sum(t.t_s.size for t in rec.truth)
     with BagWriter(path, storage=storage, typestore=ts, overwrite=overwrite) as bag:
         if rec.mru is not None:
-            bag.add_topic(MRU_TOPIC, "VesselMotion", qos="sensor")
+            if standard_messages:
+                bag.add_topic(STANDARD_TOPICS["imu"], "sensor_msgs/msg/Imu", qos="sensor")
+                bag.add_topic(STANDARD_TOPICS["heave"], "nav_msgs/msg/Odometry", qos="sensor")
+            else:
+                bag.add_topic(MRU_TOPIC, "VesselMotion", qos="sensor")
         for crane in rec.cranes:
-            if any(p.crane == crane for p in rec.pins):
-                bag.add_topic(pin_topic(crane), "LoadPin", qos="sensor")
-            if any(s.crane == crane for s in rec.states):
-                bag.add_topic(state_topic(crane), "CraneState", qos="sensor")
+            if standard_messages:
+                for p in rec.pins:
+                    if p.crane == crane:
+                        bag.add_topic(load_cell_topic(crane, p.sensor_id),
+                                      "geometry_msgs/msg/WrenchStamped", qos="sensor")
+                if any(s.crane == crane for s in rec.states):
+                    bag.add_topic(joint_state_topic(crane), "sensor_msgs/msg/JointState",
+                                  qos="sensor")
+            else:
+                if any(p.crane == crane for p in rec.pins):
+                    bag.add_topic(pin_topic(crane), "LoadPin", qos="sensor")
+                if any(s.crane == crane for s in rec.states):
+                    bag.add_topic(state_topic(crane), "CraneState", qos="sensor")
             if any(t.crane == crane for t in rec.truth):
                 bag.add_topic(truth_topic(crane), "HookLoadEstimate", qos="reliable")
         # lazy k-way merge by time of the per-stream iterators (each already sorted)
-        merged = heapq.merge(*_streams(rec, ts), key=lambda x: (x[0], x[1]))
+        merged = heapq.merge(*_streams(rec, ts, standard_messages), key=lambda x: (x[0], x[1]))
         for n, (tn, _, topic, msg) in enumerate(merged, start=1):
             bag.write(topic, tn, msg)
             if progress is not None and n % 5000 == 0:
                 progress(n / max(total, 1))
     if progress is not None:
         progress(1.0)
+
+
+STANDARD_TOPICS = {"imu": "/mru/imu", "heave": "/mru/heave"}
+"""The MRU's topics in a bag written with ``standard_messages`` (the crane topics:
+:func:`load_cell_topic`, :func:`joint_state_topic`)."""
+
+_WINCH_JOINTS = ("lf", "rf", "lr", "rr")
+
+
+def load_cell_topic(crane: str, sensor_id: int) -> str:
+    """``/crane/<crane>/load_cell_<sensor_id>`` (WrenchStamped, ``standard_messages``)."""
+    return f"/crane/{crane}/load_cell_{sensor_id}"
+
+
+def joint_state_topic(crane: str) -> str:
+    """``/crane/<crane>/joint_states`` (JointState, ``standard_messages``)."""
+    return f"/crane/{crane}/joint_states"
+
+
+def winch_joint_names(crane: str, n: int) -> list[str]:
+    """``<crane>_winch_lf``, ``_rf``, ``_lr``, ``_rr`` (``<crane>_winch_<k>`` beyond four)."""
+    return [f"{crane}_winch_{_WINCH_JOINTS[i] if i < 4 and n == 4 else i + 1}"
+            for i in range(n)]
+
+
+def _standard_sensor_streams(rec: Recording, ts) -> list[Iterator[tuple[int, str, object]]]:
+    """The sensors' (t_ns, topic, msg) iterators in standard message types (see
+    :func:`write_recording`)."""
+    from hoist_estimator.io.adapters import body_rates, quaternion_from_roll_pitch
+
+    streams = []
+    vec = ts.types["geometry_msgs/msg/Vector3"]
+    not_given = np.zeros(9)
+    not_given[0] = -1.0
+    if rec.mru is not None:
+        m = rec.mru
+        stamps = _ns(rec.t0_ns, m.t_s)
+
+        def imu_gen(m=m, stamps=stamps):
+            for k, tn in enumerate(stamps):
+                roll, pitch = float(m.roll_rad[k]), float(m.pitch_rad[k])
+                x, y, z, w = quaternion_from_roll_pitch(roll, pitch)
+                wx, wy, wz = body_rates(roll, pitch, float(m.roll_rate[k]),
+                                        float(m.pitch_rate[k]))
+                yield int(tn), STANDARD_TOPICS["imu"], make_message(
+                    ts, "sensor_msgs/msg/Imu", int(tn), "vessel_cog",
+                    orientation={"x": x, "y": y, "z": z, "w": w},
+                    angular_velocity=vec(x=wx, y=wy, z=wz),
+                    linear_acceleration_covariance=not_given)
+
+        def heave_gen(m=m, stamps=stamps):
+            for k, tn in enumerate(stamps):
+                yield int(tn), STANDARD_TOPICS["heave"], make_message(
+                    ts, "nav_msgs/msg/Odometry", int(tn), "level", child_frame_id="level",
+                    pose={"pose": {"position": {"z": float(m.heave_m[k])}}},
+                    twist={"twist": {"linear": {"z": float(m.heave_rate[k])}}})
+        streams += [imu_gen(), heave_gen()]
+    for p in rec.pins:
+        stamps = _ns(rec.t0_ns, p.t_s)
+
+        def pin_gen(p=p, stamps=stamps):
+            topic = load_cell_topic(p.crane, p.sensor_id)
+            frame = f"{p.crane}_pin{p.sensor_id}"
+            for k, tn in enumerate(stamps):
+                yield int(tn), topic, make_message(
+                    ts, "geometry_msgs/msg/WrenchStamped", int(tn), frame,
+                    wrench={"force": {"z": float(p.pin_force_N[k])}})
+        streams.append(pin_gen())
+    for s in rec.states:
+        stamps = _ns(rec.t0_ns, s.t_s)
+
+        def state_gen(s=s, stamps=stamps):
+            topic = joint_state_topic(s.crane)
+            n = s.winch_payout_m.shape[1]
+            names = winch_joint_names(s.crane, n) + [f"{s.crane}_boom", f"{s.crane}_slew",
+                                                     f"{s.crane}_hoist_length"]
+            for k, tn in enumerate(stamps):
+                pos = np.concatenate([s.winch_payout_m[k], [s.boom_angle_rad[k],
+                                                            s.slew_angle_rad[k],
+                                                            s.hoist_length_m[k]]])
+                vel = np.concatenate([s.winch_speed_m_s[k], np.zeros(3)])
+                yield int(tn), topic, make_message(ts, "sensor_msgs/msg/JointState", int(tn),
+                                                   s.crane, name=names, position=pos,
+                                                   velocity=vel)
+        streams.append(state_gen())
+    return streams
 
 
 def _decimated_truth(rec: Recording, rate_hz: float) -> Recording:
@@ -158,7 +273,7 @@ def _decimated_truth(rec: Recording, rate_hz: float) -> Recording:
 
 
 def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
-                   start_s: float | None = None) -> Recording:
+                   start_s: float | None = None, topics: TopicMap | None = None) -> Recording:
     """Read a lift bag into a Recording (header stamps; time 0 = the whole second of the first
     sensor stamp).
 
@@ -168,6 +283,14 @@ def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
     include_truth : also read ``/truth/...`` (tests and reports only; the estimator and the
         diagnosis never do)
     start_s : drop everything stamped before this time [s since ``t0_ns``]
+    topics : TopicMap, optional
+        Where each input is and in which message type (:func:`~hoist_estimator.io.topic_map.
+        load_topic_map`, ``--topics FILE``): standard messages go through the adapters of
+        :mod:`hoist_estimator.io.adapters`, the same the node uses; a message without a header
+        stamp is stamped with its log time. Default: the package's own messages on their own
+        topics. ``meta["receive_time_stamped"]`` (topic -> count) and
+        ``meta["adapter_issues"]`` (topic -> (count, the last in words)) say what the
+        adapters met.
 
     Raises
     ------
@@ -175,27 +298,49 @@ def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
         Unreadable bag, or no sensor topic in it.
     """
     info = open_bag(path)
-    topics = [t for t in info.topics if t == MRU_TOPIC or _PIN_RE.match(t) or _STATE_RE.match(t)
-              or (include_truth and _TRUTH_RE.match(t))]
-    if not any(t == MRU_TOPIC or _PIN_RE.match(t) for t in topics):
-        raise BagError(f"{path}: no sensor topics (/mru/motion, /crane/<c>/load_pin) in the bag; "
-                       f"it has {', '.join(sorted(info.topics)) or 'none'}")
+    tmap = topics if topics is not None else TopicMap()
+    mapped = set(tmap.mapped_cranes())
+    mru_own = tmap.own_mru_topic()
+    mru_topic = bag_topic(mru_own) if mru_own is not None else None
+    own_pins = {bag_topic(t): c for c in mapped if (t := tmap.own_pin_topic(c))}
+    own_states = {bag_topic(t): c for c in mapped if (t := tmap.own_state_topic(c))}
+    adapters = {bag_topic(a.topic): a for a in tmap.adapters()}
+
+    def pin_crane(t):
+        m = _PIN_RE.match(t)
+        return own_pins.get(t) or (m.group(1) if m and m.group(1) not in mapped else None)
+
+    def state_crane(t):
+        m = _STATE_RE.match(t)
+        return own_states.get(t) or (m.group(1) if m and m.group(1) not in mapped else None)
+
+    topics = [t for t in info.topics if t == mru_topic or pin_crane(t) or state_crane(t)
+              or t in adapters or (include_truth and _TRUTH_RE.match(t))]
+    if not any(t == mru_topic or pin_crane(t) or t in adapters for t in topics):
+        wanted = [x for x in [mru_topic, *own_pins, *adapters] if x] or [
+            "/mru/motion", "/crane/<c>/load_pin"]
+        raise BagError(f"{path}: no sensor topics ({', '.join(wanted)}"
+                       + (f", topic map {tmap.source}" if tmap.source else "")
+                       + f") in the bag; it has {', '.join(sorted(info.topics)) or 'none'}")
     mru: dict[str, list] = defaultdict(list)
     pins: dict[tuple[str, int], list] = defaultdict(list)
     states: dict[str, list] = defaultdict(list)
     truth: dict[str, list] = defaultdict(list)
     for topic, _t_ns, msg in read_messages(path, topics=topics):
-        st = msg.header.stamp
-        tn = int(st.sec) * 1_000_000_000 + int(st.nanosec)
-        if topic == MRU_TOPIC:
+        if topic not in adapters:
+            st = msg.header.stamp
+            tn = int(st.sec) * 1_000_000_000 + int(st.nanosec)
+        if topic in adapters:
+            _adapted(adapters[topic].convert(msg, _t_ns), mru, pins, states)
+        elif topic == mru_topic:
             mru["t"].append(tn)
             for f in ("heave", "roll", "pitch", "heave_rate", "roll_rate", "pitch_rate",
                       "heave_accel", "roll_accel", "pitch_accel"):
                 mru[f].append(getattr(msg, f))
-        elif (m := _PIN_RE.match(topic)):
-            pins[(msg.crane or m.group(1), int(msg.sensor_id))].append((tn, msg.pin_force))
-        elif (m := _STATE_RE.match(topic)):
-            states[msg.crane or m.group(1)].append(
+        elif (c := pin_crane(topic)):
+            pins[(msg.crane or c, int(msg.sensor_id))].append((tn, msg.pin_force))
+        elif (c := state_crane(topic)):
+            states[msg.crane or c].append(
                 (tn, msg.boom_angle, msg.slew_angle, msg.hoist_length,
                  np.asarray(msg.winch_payout, dtype=float), np.asarray(msg.winch_speed, dtype=float)))
         elif (m := _TRUTH_RE.match(topic)):
@@ -203,6 +348,9 @@ def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
                 (tn, msg.hook_load, msg.static_load,
                  np.asarray(msg.pin_wire_force_corrected, dtype=float), msg.winch_mode,
                  msg.sheaves_stuck))
+    if not (mru["t"] or pins or states):
+        raise BagError(f"{path}: no sensor samples in the bag's sensor topics"
+                       + (f" (topic map {tmap.source})" if tmap.source else ""))
     firsts = [v[0][0] for v in pins.values() if v] + ([mru["t"][0]] if mru["t"] else []) + \
         [v[0][0] for v in states.values() if v]
     # epoch: the whole second of the first stamp (the live node uses the same rule, so live
@@ -214,6 +362,11 @@ def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
         return (np.asarray(ns_list, dtype=np.int64) - t0) / 1e9
 
     rec = Recording(t0_ns=int(t0), meta={"source": str(path)})
+    if adapters:
+        rec.meta["receive_time_stamped"] = {t: a.receive_stamped for t, a in adapters.items()
+                                            if a.receive_stamped}
+        rec.meta["adapter_issues"] = {t: (a.issues, a.last_issue) for t, a in adapters.items()
+                                      if a.issues}
     if mru["t"]:
         t = sec(mru["t"])
         order = np.argsort(t, kind="stable")
@@ -247,3 +400,22 @@ def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
             np.array([r[2] for r in rows])[keep], np.array([r[3] for r in rows])[keep],
             np.array([r[4] for r in rows])[keep], np.array([r[5] for r in rows])[keep]))
     return rec
+
+
+def _adapted(items, mru, pins, states) -> None:
+    """Adapters' samples (:mod:`hoist_estimator.io.adapters`) into the reader's lists."""
+    for a in items:
+        x = a.sample
+        if isinstance(x, MruSample):
+            mru["t"].append(a.t_ns)
+            for f, v in zip(("heave", "roll", "pitch", "heave_rate", "roll_rate", "pitch_rate",
+                             "heave_accel", "roll_accel", "pitch_accel"),
+                            (x.heave_m, x.roll_rad, x.pitch_rad, x.heave_rate, x.roll_rate,
+                             x.pitch_rate, x.heave_accel, x.roll_accel, x.pitch_accel)):
+                mru[f].append(v)
+        elif isinstance(x, PinSample):
+            pins[(x.crane, x.sensor_id)].append((a.t_ns, x.pin_force_N))
+        else:
+            states[x.crane].append((a.t_ns, x.boom_angle_rad, x.slew_angle_rad, x.hoist_length_m,
+                                    np.asarray(x.winch_payout_m, dtype=float),
+                                    np.asarray(x.winch_speed_m_s, dtype=float)))

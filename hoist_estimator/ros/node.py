@@ -40,6 +40,13 @@ input_queue_depth (int, 100, 1-100000; [ADVANCED])
     100 msg/s, so a pause of the node (GC, a re-hang of the model) loses no sample.
 use_sim_time (bool, false)
     Standard ROS parameter; the staleness clock then follows /clock.
+inputs.* (the topic map; default: the package's own messages on the topics above)
+    Which topic and message type each input comes on: sensor_msgs/Imu plus a heave topic for
+    the MRU, WrenchStamped / Float64 / Float64MultiArray load cells, JointState winches
+    (:mod:`hoist_estimator.io.topic_map`; each converted by :mod:`hoist_estimator.io.adapters`,
+    the same code the bag readers use). A message without a header stamp is stamped with the
+    node's clock at its arrival, and ``/diagnostics`` says so
+    (``hoist_estimator/adapter/<topic>``, WARN, with the adapter's last problem).
 
 Stamps: every input is used at its header stamp (float seconds since the whole second of the
 first stamp, see :class:`Epoch`); every output carries the stamp of the tick it belongs to,
@@ -88,7 +95,11 @@ class Epoch:
 
     def to_s(self, stamp: Any) -> float:
         """builtin_interfaces/Time -> float seconds since the epoch (set by the first call)."""
-        ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+        return self.ns_to_s(int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec))
+
+    def ns_to_s(self, ns: int) -> float:
+        """Integer nanoseconds of ROS time -> float seconds since the epoch (set by the first
+        call)."""
         if self.ns is None:
             self.ns = (ns // 1_000_000_000) * 1_000_000_000
         return (ns - self.ns) / 1e9
@@ -207,7 +218,8 @@ def declare_parameters(node, defaults: dict[str, Any] | None = None) -> dict[str
         values[spec.name] = node.get_parameter(spec.name).value
     if isinstance(overrides, dict):
         known = {p.name for p in PARAMETERS} | {"use_sim_time"}
-        unknown = sorted(k for k in overrides if k not in known and not k.startswith("qos_"))
+        unknown = sorted(k for k in overrides if k not in known
+                         and not k.startswith(("qos_", "inputs.")))
         if unknown:
             node.get_logger().warning(f"unknown parameter(s) ignored: {', '.join(unknown)} "
                                       f"(known: {', '.join(sorted(known))})")
@@ -230,7 +242,10 @@ class HookLoadEstimatorNode:
     def __init__(self, node, estimator: Estimator, cranes, diagnostics_period_s: float = 1.0,
                  idle_grace_s: float = 1.0, input_queue_depth: int = 100,
                  max_stamp_lead_s: float | None = None, state_file: str = "",
-                 state_period_s: float = 2.0) -> None:
+                 state_period_s: float = 2.0, topic_map=None) -> None:
+        from hoist_estimator.io.topic_map import TopicMap
+        from hoist_estimator.ros.convert import message_class
+
         self.node = node
         self.est = estimator
         self.cranes = tuple(cranes)
@@ -249,18 +264,31 @@ class HookLoadEstimatorNode:
         # the inputs' time runs on with the node's clock (wall or /clock) between samples
         validator.clock = self._clock_s
         qos_in = sensor_qos(depth=int(input_queue_depth))
-        self._subs = [node.create_subscription(VesselMotion, "mru/motion", self._on_mru,
-                                               qos_in)]
+        self.topic_map = topic_map if topic_map is not None else TopicMap()
+        self._subs = []
+        if (topic := self.topic_map.own_mru_topic()) is not None:
+            self._subs.append(node.create_subscription(VesselMotion, topic, self._on_mru,
+                                                       qos_in))
         self._est_pub, self._alarm_pub = {}, {}
         for c in self.cranes:
-            self._subs.append(node.create_subscription(
-                LoadPin, f"crane/{c}/load_pin", lambda m, c=c: self._on_pin(m, c), qos_in))
-            self._subs.append(node.create_subscription(
-                CraneState, f"crane/{c}/state", lambda m, c=c: self._on_state(m, c), qos_in))
+            if (topic := self.topic_map.own_pin_topic(c)) is not None:
+                self._subs.append(node.create_subscription(
+                    LoadPin, topic, lambda m, c=c: self._on_pin(m, c), qos_in))
+            if (topic := self.topic_map.own_state_topic(c)) is not None:
+                self._subs.append(node.create_subscription(
+                    CraneState, topic, lambda m, c=c: self._on_state(m, c), qos_in))
             self._est_pub[c] = node.create_publisher(HookLoadEstimate, f"crane/{c}/hook_load",
                                                      estimate_qos())
             self._alarm_pub[c] = node.create_publisher(HookLoadAlarm, f"crane/{c}/alarm",
                                                        alarm_qos())
+        # standard messages through the adapters (the bag readers use the same ones)
+        self.adapters = [a for a in self.topic_map.adapters()
+                         if getattr(a, "crane", None) in (None, *self.cranes)]
+        for a in self.adapters:
+            self._subs.append(node.create_subscription(
+                message_class(a.msgtype), a.topic, lambda m, a=a: self._on_adapted(m, a),
+                qos_in))
+        self._adapter_warned: set[str] = set()
         self._diag_pub = node.create_publisher(DiagnosticArray, "/diagnostics", diagnostics_qos())
         self._timer = node.create_timer(diagnostics_period_s, self._on_timer)
         self.state_file = state_file
@@ -324,6 +352,18 @@ class HookLoadEstimatorNode:
         self._guard(self._push, CraneStateSample(
             self.epoch.to_s(msg.header.stamp), msg.crane or topic_crane, msg.boom_angle,
             msg.slew_angle, msg.hoist_length, tuple(msg.winch_payout), tuple(msg.winch_speed)))
+
+    def _on_adapted(self, msg, adapter) -> None:
+        """A standard message: the adapter's samples, stamped (without a header stamp: with
+        the node's clock now)."""
+        def push() -> None:
+            issues = adapter.issues
+            for item in adapter.convert(msg, self.node.get_clock().now().nanoseconds):
+                self._push(item.at(self.epoch.ns_to_s(item.t_ns)))
+            if adapter.issues != issues and adapter.topic not in self._adapter_warned:
+                self._adapter_warned.add(adapter.topic)  # once per topic; /diagnostics keeps it
+                self.log.warning(f"{adapter.topic}: {adapter.last_issue}")
+        self._guard(push)
 
     def _clock_s(self) -> float | None:
         """The node's clock in the inputs' seconds (None before the first input, or while a
@@ -423,6 +463,23 @@ class HookLoadEstimatorNode:
             st.hardware_id = "hoist_estimator"
             st.values = [KeyValue(key=str(k), value=str(v)) for k, v in rec.values.items()]
             arr.status.append(st)
+        for a in self.adapters:
+            st = DiagnosticStatus()
+            problems = []
+            if a.receive_stamped:
+                problems.append(f"{a.receive_stamped} of {a.messages} messages without a header "
+                                f"stamp: stamped with the receive time")
+            if a.issues:
+                problems.append(f"{a.issues} with a problem, the last: {a.last_issue}")
+            st.level = bytes([1 if problems else 0])
+            st.name = f"hoist_estimator/adapter/{a.topic}"
+            st.message = "; ".join(problems) or f"receiving {a.msgtype}"
+            st.hardware_id = "hoist_estimator"
+            st.values = [KeyValue(key=k, value=str(v)) for k, v in (
+                ("msgtype", a.msgtype), ("messages", a.messages),
+                ("receive_time_stamped", a.receive_stamped), ("issues", a.issues),
+                ("last_issue", a.last_issue))]
+            arr.status.append(st)
         self._diag_pub.publish(arr)
 
 
@@ -494,6 +551,15 @@ def run_node(args) -> int:
             log.error(f"parameter cranes: {', '.join(unknown)} not in {p['config_file']} "
                       f"(cranes: {', '.join(cfg.cranes)})")
             return 1
+        from hoist_estimator.io.topic_map import topic_map_from_parameters
+
+        overrides = getattr(node, "_parameter_overrides", None) or {}
+        try:
+            topic_map = topic_map_from_parameters(
+                {k: v.value for k, v in overrides.items() if k.startswith("inputs.")}, cfg)
+        except InputError as err:
+            log.error(str(err))
+            return 1
         settings = EstimatorSettings(reorder_latency_s=float(p["reorder_latency_s"]))
         learned, resume = _learned_and_state(p, log)   # files checked before the model loads
         try:
@@ -519,13 +585,15 @@ def run_node(args) -> int:
             idle_grace_s=float(p["idle_grace_s"]),
             input_queue_depth=int(p["input_queue_depth"]),
             max_stamp_lead_s=float(p["max_stamp_lead_s"]),
-            state_file=p["state_file"], state_period_s=float(p["state_period_s"]))
+            state_file=p["state_file"], state_period_s=float(p["state_period_s"]),
+            topic_map=topic_map)
         if resume is not None and resume.get("epoch_ns"):
             shell.epoch.ns = int(resume["epoch_ns"])
         shell.publish_restored(restored)
         ns = node.get_namespace()
         log.info(f"hook_load_estimator: cranes {', '.join(cranes)}, config {p['config_file']}"
-                 + (f", namespace {ns}" if ns != "/" else ""))
+                 + (f", namespace {ns}" if ns != "/" else "")
+                 + "".join(f", {a.topic} ({a.msgtype})" for a in shell.adapters))
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         # readiness: the model is loaded and the topics are up (`make demo` and the tests
