@@ -218,7 +218,8 @@ class Adapter:
     receive_stamped : int
         Messages without a header stamp (stamped with the receive time).
     issues : int
-        Messages with a problem the adapter found (the sample carries NaN there).
+        Problems the adapter found (the sample carries NaN there): one per message, or per
+        pin of a Float64MultiArray.
     last_issue : str
         The newest problem, in words.
     """
@@ -399,8 +400,9 @@ class PinAdapter(Adapter):
     def _convert(self, msg, t_ns, by_receive):
         out = []
         for sensor_id, index in self.pins:
+            issues = self.issues
             force = self._value(msg, index) * self.scale
-            if not math.isfinite(force):
+            if not math.isfinite(force) and self.issues == issues:
                 self._issue(f"{self.crane}/pin{sensor_id}: force is not finite ({force!r})")
             out.append(Adapted(t_ns, PinSample(0.0, self.crane, sensor_id, force), by_receive))
         return out
