@@ -20,6 +20,11 @@ diagnostics_period_s, idle_grace_s, input_queue_depth, params_file, state_file,
 state_period_s, state_max_age_s, use_sim_time (descriptions and ranges in the params file).
 A bad value is one error line and exit 1. Ctrl-C stops it.
 
+Inputs in standard ROS messages (sensor_msgs/Imu + a heave topic, WrenchStamped / Float64 /
+Float64MultiArray load cells, JointState winches): an inputs: section under ros__parameters,
+e.g. --params-file config/hook_load_estimator.standard_messages.params.yaml (units, signs and
+the frame are in that file and the README); default: the package's own messages.
+
 The node learns each crane's sheave friction from its winch operations. params_file starts it
 from a learned-parameters file (`calibrate --params-out`, `replay --params-out`); with
 state_file it keeps its state (static loads, friction state, learned friction, active alarms)

@@ -119,10 +119,18 @@ def run(args: argparse.Namespace) -> int:
             from hoist_estimator.io.config import load_config
             from hoist_estimator.io.topic_map import bag_topic
 
+            from hoist_estimator.io.bags import open_bag
+
             tmap = topic_map(args.topics, load_config(args.config))
-            played = sorted({bag_topic(a.topic) for a in tmap.adapters()}
-                            | {bag_topic(t) for t in [tmap.own_mru_topic()] if t}
-                            | {"/crane/*/load_pin", "/crane/*/state"})
+            cfg_cranes = load_config(args.config).cranes
+            wanted = ({bag_topic(a.topic) for a in tmap.adapters()}
+                      | {bag_topic(t) for t in [tmap.own_mru_topic()] if t}
+                      | {bag_topic(t) for c in cfg_cranes
+                         for t in (tmap.own_pin_topic(c), tmap.own_state_topic(c)) if t})
+            played = sorted(t for t in open_bag(args.bag, verify=False).topics if t in wanted)
+            if not played:
+                raise InputError(f"{args.bag}: none of the topics of {args.topics} "
+                                 f"({', '.join(sorted(wanted))}) is in the bag")
         ns = argparse.Namespace(bag=args.bag, rate=args.rate, topics=played, clock=False,
                                 loop=False, delay=0.0, wait_subscribers=5.0, json=args.json)
         return play_run(ns)
