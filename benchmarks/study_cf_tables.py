@@ -18,7 +18,9 @@ free-hanging phase), and reports the mean C_f per direction over 10 lifts per (k
 
     .venv/bin/python benchmarks/study_cf_tables.py
 
-Writes ``benchmarks/results/cf_tables.json`` and ``.md``.
+Writes ``benchmarks/results/cf_tables.json`` and ``.md``, and ``cf_tables.png``: per
+project and direction the tables' C_f beside the simulated lifts' (like thesis Figs.
+3.6-3.9), at the friction and p_hoist that reproduce the means.
 """
 from __future__ import annotations
 
@@ -73,6 +75,49 @@ def lift(cfg, k: float, p_hoist: float, seed: int) -> tuple[float, float]:
             float(np.mean(high)) if high else float("nan"))
 
 
+def figure(rows: list[dict], path: Path, cells=((1.0, 0.67), (1.5, 0.67))) -> None:
+    """C_f per project and direction, tables (filled) against simulated lifts (open), one
+    panel per crane; the model's single-step values from neutral as dotted lines."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True)
+    for ax, crane in zip(axes, ("PS", "SB")):
+        tab = np.array(TABLES[crane])
+        x = np.arange(1, len(tab) + 1)
+        ax.plot(x, tab[:, 0], "v", color="tab:blue", label="lowering, Tables 3.2/3.3")
+        ax.plot(x, tab[:, 1], "^", color="tab:red", label="hoisting, Tables 3.2/3.3")
+        x0 = len(tab) + 2
+        for j, (k, p) in enumerate(cells):
+            r = next(r for r in rows if r["k"] == k and r["p_hoist"] == p)
+            v = np.array(r["lifts"])
+            xs = x0 + j * (len(v) + 1) + np.arange(len(v))
+            ax.plot(xs, v[:, 0], "v", mfc="none", color="tab:blue")
+            ax.plot(xs, v[:, 1], "^", mfc="none", color="tab:red")
+            ax.text(xs.mean(), 1.17, f"model\nfriction x{k:g}\np_hoist {p:.2f}",
+                    ha="center", va="top", fontsize=8)
+        ax.axhline(0.951, ls=":", color="tab:blue", lw=1)
+        ax.axhline(1.051, ls=":", color="tab:red", lw=1)
+        ax.axhline(1.0, color="0.7", lw=0.8)
+        ax.set_title(f"{crane} crane, 4x20 reeving")
+        ax.set_xlabel("project (thesis)  |  simulated lift (model)")
+        ax.set_xticks(list(x))
+        ax.set_ylim(0.78, 1.19)
+    axes[0].set_ylabel("correction factor C_f (eq. 3.3)")
+    h = [plt.Line2D([], [], ls="none", marker=m, color=c, mfc=f) for m, c, f in
+         (("v", "tab:blue", "tab:blue"), ("^", "tab:red", "tab:red"),
+          ("v", "tab:blue", "none"), ("^", "tab:red", "none"))]
+    fig.legend(h, ["lowering, Tables 3.2/3.3 (mean of both sensors)", "hoisting, Tables 3.2/3.3",
+                   "lowering, simulated lift", "hoisting, simulated lift"],
+               loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle("Correction factors per project and direction: thesis tables against "
+                 "simulated lifts (dotted: one step from neutral, 0.951 / 1.051)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main() -> int:
     cfg = load_config()
     t0 = time.perf_counter()
@@ -81,7 +126,8 @@ def main() -> int:
         for p in (0.5, 0.6, 0.67, 0.75):
             vals = np.array([lift(cfg, k, p, 100 * int(10 * k) + 10 * int(100 * p) + s)
                              for s in range(10)])
-            rows.append({"k": k, "p_hoist": p, "lower_mean": float(np.nanmean(vals[:, 0])),
+            rows.append({"k": k, "p_hoist": p, "lifts": vals.tolist(),
+                         "lower_mean": float(np.nanmean(vals[:, 0])),
                          "lower_min": float(np.nanmin(vals[:, 0])),
                          "lower_max": float(np.nanmax(vals[:, 0])),
                          "hoist_mean": float(np.nanmean(vals[:, 1])),
@@ -103,6 +149,7 @@ def main() -> int:
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / "cf_tables.json").write_text(json.dumps({"rows": rows, "tables": TABLES},
                                                        indent=1))
+    figure(rows, RESULTS / "cf_tables.png")
     (RESULTS / "cf_tables.md").write_text(
         f"# Correction factors of simulated lifts against Tables 3.2/3.3 "
         f"({time.perf_counter() - t0:.0f} s)\n\n" + "\n".join(md) + "\n")
