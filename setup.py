@@ -26,7 +26,8 @@ setup(
         "mcap-ros2-support>=0.5",
         "matplotlib>=3.8",
     ],
-    extras_require={"view": ["aiohttp>=3.9", "foxglove-sdk>=0.30"]},
+    extras_require={"view": ["aiohttp>=3.9", "foxglove-sdk>=0.30"],
+                    "batch": ["dask>=2024.1", "distributed>=2024.1"]},
     data_files=[
         ("share/hoist_estimator/msg", sorted(glob("msg/*.msg"))),
         ("share/hoist_estimator/config", sorted(glob("config/*.yaml") + glob("config/*.json"))),

@@ -32,6 +32,7 @@ SUBCOMMANDS = (
     "modes",
     "diagnose",
     "view",
+    "batch",
 )
 
 PROG = "hoist-estimator"
