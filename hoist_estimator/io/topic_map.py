@@ -18,9 +18,9 @@ at the top). ``replay``, ``calibrate``, ``diagnose`` and ``batch`` take either f
         ps:
           pin1: {type: wrench, topic: crane/ps/load_cell_1, force: z}
           pin2: {type: wrench, topic: crane/ps/load_cell_2, force: z}
-          # or pins: {type: load_pin, topic: crane/ps/load_pin}  (the default)
-          # float64: {type: float64, topic: ..., scale: 1000.0}   [N per unit]
-          # float64_multi_array: {type: float64_multi_array, topic: ..., index: 0}
+          # or pins: {type: load_pin, topic: crane/ps/load_pin}  (the default), or
+          # pin1: {type: float64, topic: crane/ps/pin1_kN, scale: 1000.0}   [N per unit]
+          # pin1: {type: float64_multi_array, topic: crane/ps/pins, index: 0}
           state:
             type: joint_state      # crane_state (default) | joint_state
             topic: crane/ps/joint_states
