@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -26,7 +24,6 @@ from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulat
 
 CFG = load_config()
 STD_PARAMS = "config/hook_load_estimator.standard_messages.params.yaml"
-CLI = [sys.executable, "-m", "hoist_estimator.cli"]
 
 
 def twin_lift(duration_s: float = 70.0):
@@ -132,23 +129,20 @@ def test_bad_standard_messages_give_input_invalid(bags, tmp_path):
     assert result.estimates["ps"]["t_s"].size >= 699
 
 
-def test_cli_simulate_and_replay_with_standard_messages(tmp_path):
+def test_cli_simulate_and_replay_with_standard_messages(tmp_path, capsys):
+    from hoist_estimator.cli import main
+
     out = tmp_path / "std"
-    r = subprocess.run(CLI + ["simulate", "--scenario", "free_hanging", "--cranes", "ps",
-                              "--duration", "12", "--standard-messages", "--out", str(out),
-                              "--json"], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    assert set(json.loads(r.stdout)["topics"]) == {
+    assert main(["simulate", "--scenario", "free_hanging", "--cranes", "ps", "--duration", "12",
+                 "--standard-messages", "--out", str(out), "--json"]) == 0
+    assert set(json.loads(capsys.readouterr().out)["topics"]) == {
         "/mru/imu", "/mru/heave", "/crane/ps/load_cell_1", "/crane/ps/load_cell_2",
         "/crane/ps/joint_states", "/truth/crane/ps/hook_load"}
-    r = subprocess.run(CLI + ["replay", str(out), "--cranes", "ps", "--topics", STD_PARAMS,
-                              "--json"], capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    s = json.loads(r.stdout)
+    assert main(["replay", str(out), "--cranes", "ps", "--topics", STD_PARAMS, "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
     assert s["inputs"] == {"receive_time_stamped": {}, "adapter_issues": {}}
     assert s["cranes"]["ps"]["errors"]["hook_load_rms_percent"] < 1.0
     # without the map the bag has no sensor topics it knows: one line, exit 1
-    r = subprocess.run(CLI + ["replay", str(out), "--cranes", "ps"], capture_output=True,
-                       text=True, timeout=300)
-    assert r.returncode == 1 and "no sensor topics" in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
+    assert main(["replay", str(out), "--cranes", "ps"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no sensor topics" in err[0], err
