@@ -44,7 +44,9 @@ from hoist_estimator.io.config import Config, replace_effects
 from hoist_estimator.simulation.recording import Recording
 from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
 
-__all__ = ["Case", "draw_case", "case_configs", "simulate_case"]
+__all__ = ["Case", "draw_case", "case_configs", "simulate_case", "RecalCase", "RECAL_RANGES",
+           "DRIFT_RANGE_N", "draw_recal_case", "recal_case_configs", "add_pin_drift",
+           "simulate_recal_case"]
 
 
 @dataclass(frozen=True)
@@ -122,4 +124,135 @@ def simulate_case(cfg: Config, case: Case) -> tuple[Recording, Config]:
     """The case's bag (in memory) and the baseline config to diagnose it with."""
     truth, base = case_configs(cfg, case)
     rec, _ = simulate_lift(truth, case.scenario)
+    return rec, base
+
+
+# ---------------------------------------------------------------------------------------------
+# recalibration cases: an effect the baseline has, with the wrong numbers
+# ---------------------------------------------------------------------------------------------
+
+#: The parameter groups a recalibration case puts off, with the truth's factor (or, for
+#: ``ea0``, relative change) range and the magnitudes not drawn (too close to the baseline to
+#: be a meaningful case): ``(effect, lo, hi, excluded (lo, hi), log)``.
+RECAL_RANGES = {
+    "friction": ("sheave_friction", 0.4, 2.5, (0.8, 1.25), True),
+    "ea0": ("nonlinear_wire_stiffness", -0.20, 0.20, (-0.05, 0.05), False),
+    "damping": ("wire_damping", 0.3, 3.0, (0.67, 1.5), True),
+    "sensor_tau": ("sensor_dynamics", 0.5, 2.0, (0.8, 1.25), True),
+}
+
+#: Range of the slow pin drift of an ``unexplained`` case [N]: its end value, 2-5 % of a
+#: 735 kN pin reading.
+DRIFT_RANGE_N = (15e3, 40e3)
+
+
+@dataclass(frozen=True)
+class RecalCase:
+    """A recalibration case: the truth is the baseline with ``offsets`` applied (a factor per
+    group, for ``ea0`` a relative change), and optionally a slow drift added to one pin.
+
+    Attributes
+    ----------
+    offsets : dict
+        Group name (:data:`RECAL_RANGES`) -> the truth's factor or change.
+    baseline : tuple of str
+    scenario : LiftScenario
+    seed : int
+    drift : tuple (crane, sensor_id, end value [N], shape) or None
+        ``shape`` "ramp" (linear from 0 at the start) or "bend" (a half sine: up and back).
+    """
+
+    offsets: dict
+    baseline: tuple[str, ...]
+    scenario: LiftScenario
+    seed: int
+    drift: tuple | None = None
+
+    def describe(self) -> str:
+        sea = self.scenario.sea
+        off = ", ".join(f"{g} x{v:.3g}" if RECAL_RANGES[g][4] else f"{g} {100 * v:+.1f} %"
+                        for g, v in self.offsets.items()) or "control"
+        dr = (f"; drift {self.drift[0]}/{self.drift[1]} {self.drift[2] / 1e3:.0f} kN "
+              f"{self.drift[3]}" if self.drift else "")
+        return (f"seed {self.seed}: {off}{dr}; {self.scenario.name} Hs {sea.hs_m:.2f} m "
+                f"Tp {sea.tp_s:.1f} s")
+
+
+def _draw_offset(group: str, rng: np.random.Generator) -> float:
+    _, lo, hi, ex, log = RECAL_RANGES[group]
+    while True:
+        u = rng.uniform()
+        x = math.exp(math.log(lo) + u * (math.log(hi) - math.log(lo))) if log \
+            else lo + u * (hi - lo)
+        if not ex[0] < x < ex[1]:
+            return float(x)
+
+
+def draw_recal_case(cfg: Config, groups: tuple[str, ...] | list[str], seed: int, *,
+                    scenario: str = "free_hanging", duration_s: float = 360.0,
+                    drift: bool = False) -> RecalCase:
+    """Draw a recalibration case: the config's effects plus those of ``groups`` are the
+    baseline (their config values), the truth has each group off by a factor drawn from
+    :data:`RECAL_RANGES`; ``drift`` adds a slow drift (:data:`DRIFT_RANGE_N`, a ramp or a
+    half sine over the bag) to a random pin, which no catalogue effect makes. Sea state as
+    :func:`draw_case` (``quay_lift``: the harbour)."""
+    rng = np.random.default_rng(int(seed) + 7919)
+    offsets = {g: _draw_offset(g, rng) for g in groups}
+    baseline = list(cfg.effects.enabled)
+    for g in groups:
+        if RECAL_RANGES[g][0] not in baseline:
+            baseline.append(RECAL_RANGES[g][0])
+    base = draw_case(cfg, (), seed, duration_s=duration_s, scenario=scenario)
+    dr = None
+    if drift:
+        crane = list(cfg.cranes)[int(rng.integers(2))]
+        dr = (crane, int(rng.integers(1, 3)), float(rng.uniform(*DRIFT_RANGE_N))
+              * float(rng.choice([-1.0, 1.0])), str(rng.choice(["ramp", "bend"])))
+    return RecalCase(offsets, tuple(baseline), base.scenario, int(seed), dr)
+
+
+def recal_case_configs(cfg: Config, case: RecalCase) -> tuple[Config, Config]:
+    """(truth, baseline) configs of a recalibration case."""
+    from hoist_estimator.diagnosis.recalibration import groups_for
+
+    base = replace_effects(cfg, case.baseline)
+    truth = base
+    for g, v in case.offsets.items():
+        eff = RECAL_RANGES[g][0]
+        ef = getattr(truth.effects, eff)
+        if g == "friction":
+            sub = dataclasses.replace(ef, mu_kin=ef.mu_kin * v, mu_stat=ef.mu_stat * v)
+        elif g == "ea0":
+            group = next(x for x in groups_for(truth) if x.name == eff)
+            truth = group.apply(truth, {"ea0_N": ef.ea_poly_N[0] * (1.0 + v)})
+            continue
+        elif g == "damping":
+            sub = dataclasses.replace(ef, log_decrement_factor=ef.log_decrement_factor * v)
+        else:
+            sub = dataclasses.replace(ef, time_constant_s=ef.time_constant_s * v)
+        truth = dataclasses.replace(truth, effects=dataclasses.replace(truth.effects,
+                                                                        **{eff: sub}))
+    return truth, base
+
+
+def add_pin_drift(rec: Recording, crane: str, sensor_id: int, end_N: float,
+                  shape: str = "ramp") -> Recording:
+    """``rec`` with a slow drift added to one pin's readings (in place, returned): ``ramp``
+    grows linearly from 0 at the pin's first sample to ``end_N`` [N] at its last, ``bend``
+    is a half sine, 0 at both ends and ``end_N`` in the middle."""
+    for p in rec.pins:
+        if p.crane == crane and p.sensor_id == sensor_id and p.t_s.size:
+            x = (p.t_s - p.t_s[0]) / max(p.t_s[-1] - p.t_s[0], 1e-9)
+            w = x if shape == "ramp" else np.sin(np.pi * x)
+            p.pin_force_N = np.asarray(p.pin_force_N, float) + end_N * w
+    return rec
+
+
+def simulate_recal_case(cfg: Config, case: RecalCase) -> tuple[Recording, Config]:
+    """The recalibration case's bag (in memory) and the baseline config to diagnose it
+    with."""
+    truth, base = recal_case_configs(cfg, case)
+    rec, _ = simulate_lift(truth, case.scenario)
+    if case.drift is not None:
+        add_pin_drift(rec, *case.drift)
     return rec, base

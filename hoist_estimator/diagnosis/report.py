@@ -172,10 +172,22 @@ def _summary(result: DiagnosisResult, cfg: Config, bag: str | None) -> list[str]
                       for c in result.before.cranes if c in cfg.cranes)
     found = (" -> ".join(f"`{n}`" for n in result.identified) if result.identified
              else "none: nothing the catalogue holds is missing from the baseline")
+    recal = ("; ".join(f"`{s.name}` {format_params(s.params_before)} -> "
+                       f"{format_params(s.params_after)}" for s in result.recalibrated)
+             or "none: the baseline's own effects' parameters fit")
+    if result.explained:
+        verdict = (f"yes: the final {'spectral gap' if result.explained_by == 'spectral' else 'held-out gap'}"
+                   f" is within the margin ({_num(result.explained_limit, 3)})")
+    else:
+        verdict = (f"**no**: the final {'spectral gap' if result.explained_by == 'spectral' else 'held-out gap'}"
+                   f" stays above the margin ({_num(result.explained_limit, 3)}); the model "
+                   "misses something the catalogue does not hold (see *What remains*)")
     out = ["## Summary", ""]
     if bag:
         out.append(f"- **Bag:** `{bag}`")
     out += [
+        f"- **Explained:** {verdict}",
+        f"- **Recalibrated (the baseline's own effects):** {recal}",
         f"- **Identified effects (in the order added):** {found}",
         f"- **Held-out gap:** {_num(result.gap_before, 3)} -> {_num(result.gap_after, 3)} "
         f"({_shrink(result.gap_before, result.gap_after)})",
@@ -227,6 +239,37 @@ def _steps(result: DiagnosisResult) -> list[str]:
     return out
 
 
+def _recalibrated(result: DiagnosisResult) -> list[str]:
+    out = ["## Recalibrated effects", ""]
+    if not result.recalibrated:
+        return out + ["No parameter of the baseline's effects was changed.", ""]
+    rows = [[f"`{s.name}`", format_params(s.params_before), format_params(s.params_after),
+             _num(s.gap_before, 3), _num(s.gap_after, 3), _shrink(s.gap_before, s.gap_after),
+             _cell(s.evidence.get("score_t")), _cell(s.evidence.get("delta_bic")),
+             _cell(s.evidence.get("spectral_gap_before")),
+             _cell(s.evidence.get("spectral_gap_after"))] for s in result.recalibrated]
+    out += _table(["effect", "before", "after", "held-out gap before", "after", "change",
+                   "score_t", "delta_bic", "spectral gap before", "after"], rows)
+    return out + ["", "A recalibration is judged as an added effect is: its footprint (the "
+                  "parameters moved off the baseline's) in the fit part's residual, a fit on "
+                  "the fit part, the held-out BIC change and gap shrink.", ""]
+
+
+def _remaining(result: DiagnosisResult) -> list[str]:
+    out = ["## What remains", ""]
+    if result.explained:
+        return out + ["Nothing beyond the margin above the floor.", ""]
+    cols: list[str] = []
+    for r in result.remaining:
+        for k in r:
+            if k not in cols:
+                cols.append(k)
+    out += ["The final model and the pins still disagree here (held-out part; per pin its "
+            "gap, and the windows whose own gap exceeds the limit):", ""]
+    return out + _table(cols, [[_cell(r.get(k)) for k in cols] for r in result.remaining]) \
+        + [""]
+
+
 def _rounds(result: DiagnosisResult) -> list[str]:
     out = ["## Candidates, round by round", ""]
     if not result.rounds:
@@ -236,16 +279,21 @@ def _rounds(result: DiagnosisResult) -> list[str]:
     refits = any(c.refits for rnd in result.rounds for c in rnd)
     if refits:
         header.insert(5, "earlier effects refitted with it")
+    seq = result.sequence or result.steps
     for i, rnd in enumerate(result.rounds):
-        added = result.steps[i].name if i < len(result.steps) else None
-        gap_in = result.steps[i].gap_before if i < len(result.steps) else result.gap_after
+        taken = seq[i] if i < len(seq) else None
+        gap_in = seq[i].gap_before if i < len(seq) else result.gap_after
         out += [f"### Round {i + 1} (held-out gap of the model so far {_num(gap_in, 3)})", ""]
         rows = []
         for c in sorted(rnd, key=lambda c: (not c.fired, -c.score_t)):
-            row = [f"`{c.name}`", _num(c.score_t, 3), f"{100.0 * c.explained:.0f} %",
+            chosen = taken is not None and (taken.kind, taken.name) == (c.kind, c.name)
+            mark = ("**recalibrated**" if c.kind == "recalibration" else "**added**") \
+                if chosen else ""
+            name = f"`{c.name}`" if c.kind == "effect" else f"recalibrate `{c.name}`"
+            row = [name, _num(c.score_t, 3), f"{100.0 * c.explained:.0f} %",
                    "yes" if c.fired else "no", format_params(c.params) if c.fired else "-",
                    _num(c.fit_gap, 3), _num(c.heldout_gap, 3), _num(c.delta_bic, 3),
-                   str(c.model_runs), "**added**" if c.name == added else ""]
+                   str(c.model_runs), mark]
             if refits:
                 row.insert(5, "; ".join(f"`{n}` {format_params(p)}" for n, p in c.refits.items())
                            or "-")
@@ -286,7 +334,9 @@ def _page(result: DiagnosisResult, cfg: Config, figures: dict[str, str],
           bag: str | None) -> str:
     lines = ["# Missing-effect diagnosis", ""]
     lines += _summary(result, cfg, bag)
+    lines += _recalibrated(result)
     lines += _steps(result)
+    lines += _remaining(result)
     lines += _rounds(result)
     lines += _where(result)
     lines += ["## Figures", ""]
@@ -319,13 +369,16 @@ def _after_trace(result: DiagnosisResult, tr: PinTrace, split_s: float) -> PinTr
 
 def _fig_gap(result: DiagnosisResult, path: Path) -> str:
     plt = pyplot()
-    labels = ["baseline"] + [f"+ {s.name}" for s in result.steps]
-    values = [result.gap_before] + [s.gap_after for s in result.steps]
+    seq = result.sequence or result.steps
+    labels = ["baseline"] + [f"+ {s.name}" if s.kind == "effect" else f"{s.name}\nrecalibrated"
+                             for s in seq]
+    values = [result.gap_before] + [s.gap_after for s in seq]
     fig, ax = plt.subplots(figsize=(max(5.0, 1.8 * len(values) + 2.0), 4.0))
     try:
         x = np.arange(len(values))
         heights = [v if math.isfinite(v) else 0.0 for v in values]
-        colours = ["tab:red"] + ["tab:blue"] * (len(values) - 1)
+        colours = ["tab:red"] + ["tab:blue" if s.kind == "effect" else "tab:orange"
+                                 for s in seq]
         ax.bar(x, heights, color=colours, width=0.6)
         if math.isfinite(result.floor_gap):
             ax.axhline(result.floor_gap, color="0.3", ls="--", lw=1.0,
@@ -348,8 +401,8 @@ def _fig_gap(result: DiagnosisResult, path: Path) -> str:
         save_figure(fig, path, dpi=100)
     finally:
         plt.close(fig)
-    return ("Held-out gap of the baseline and after each added effect (change relative to "
-            "the bar before); dashed: the floor, how far the final model's held-out pins move "
+    return ("Held-out gap of the baseline and after each step (blue: an added effect, "
+            "orange: a recalibrated one; change relative to the bar before); dashed: the floor, how far the final model's held-out pins move "
             f"when the load mass changes by a factor 1 +- {FLOOR_MASS_CHANGE:g}.")
 
 

@@ -45,6 +45,15 @@
    unpredictability. And the spectral gap before and after
    (:func:`~hoist_estimator.diagnosis.gap.spectral_gap`): the held-out gap of the pins' PSDs,
    which the stick-slip's phase does not scramble. It decides nothing either.
+6. Recalibration (:mod:`~hoist_estimator.diagnosis.recalibration`): every effect the model
+   has is a parameter group offered in each round beside the missing effects, with the same
+   signature, fit and held-out judgement; the best step of a round, of either kind, is
+   taken. Accepted groups are ``recalibrated`` and refitted with later steps like added
+   effects.
+7. The verdict (:func:`explained_verdict`): ``explained`` is False when the final held-out
+   gap exceeds ``max(EXPLAINED_FLOOR_FACTOR floor, floor + EXPLAINED_MARGIN)`` (after a
+   phase-free step, the spectral gap exceeds ``EXPLAINED_SPECTRAL_LIMIT``); then
+   :func:`remaining_regions` says where, per pin and per window of the held-out part.
 """
 from __future__ import annotations
 
@@ -69,7 +78,8 @@ from hoist_estimator.simulation.recording import Recording
 
 __all__ = ["DiagnoseSettings", "CandidateResult", "DiagnosisStep", "DiagnosisResult",
            "diagnose", "starts_at_rest", "load_range", "floor_gap", "FLOOR_MASS_CHANGE",
-           "PROBES"]
+           "PROBES", "explained_verdict", "remaining_regions", "EXPLAINED_FLOOR_FACTOR",
+           "EXPLAINED_MARGIN", "EXPLAINED_SPECTRAL_LIMIT"]
 
 #: Parameter values at which a candidate's footprints are taken (module docstring, step 2);
 #: the signature is the strongest of them. Default: the catalogue's nominal. Several where
@@ -118,15 +128,23 @@ class DiagnoseSettings:
         a gap drop of 0.25 or more, so this adds nothing there.
     max_effects : int
         Most effects added.
+    jobs : int
+        Worker processes for the fits of one round and the floor's two runs (forked; 1: all
+        in this process, as inside a worker process of a study). The result does not depend
+        on it.
     fit_window_s : float
-        Length of the fit part used by the fits that re-run the model [s] (bounds the cost
-        of a long bag; the probes and the closed-form fits use the whole fit part).
+        Length of the fit part used by the fits and the probes that re-run the model [s]
+        (bounds the cost of a long bag; the closed-form fits and the probes of the sensor
+        effects use the whole fit part).
     max_evals : int
         Model runs per parameter of a fit that re-runs the model.
     min_load_range : float
         Range of the 10 s mean pin readings, as a share of the largest, a bag needs for the
         candidates with ``needs_load_change`` (``nonlinear_wire_stiffness``) to be tested
         [-] (module docstring, step 2).
+    recalibrate : bool
+        Also test the parameters of the effects the model has
+        (:mod:`~hoist_estimator.diagnosis.recalibration`), in the same rounds.
     """
 
     holdout_fraction: float = 0.4
@@ -138,9 +156,11 @@ class DiagnoseSettings:
     min_gap_drop: float = 0.03
     min_excess_drop: float = 1.0
     max_effects: int = 3
+    jobs: int = 1
     fit_window_s: float = 600.0
     max_evals: int = 17
     min_load_range: float = 0.25
+    recalibrate: bool = True
 
     def __post_init__(self) -> None:
         if not 0.1 <= self.holdout_fraction <= 0.7:
@@ -158,6 +178,10 @@ class CandidateResult:
     fired: bool
     explained: float = 0.0
     note: str = ""
+    #: "effect" (a missing effect added) or "recalibration" (an effect the model has, its
+    #: parameters refitted)
+    kind: str = "effect"
+    spectral_gap: float = float("nan")
     params: dict[str, float] = field(default_factory=dict)
     fit_gap: float = float("nan")
     heldout_gap: float = float("nan")
@@ -171,25 +195,40 @@ class CandidateResult:
     heldout: GapStats | None = field(default=None, repr=False)
 
     def to_json(self) -> dict:
-        return {"name": self.name, "score_t": _r(self.score_t), "fired": self.fired,
+        return {"name": self.name, "kind": self.kind, "score_t": _r(self.score_t),
+                "fired": self.fired,
                 "explained": _r(self.explained), "note": self.note,
                 "params": {k: _r(v) for k, v in self.params.items()},
                 "fit_gap": _r(self.fit_gap), "heldout_gap": _r(self.heldout_gap),
-                "delta_bic": _r(self.delta_bic), "model_runs": self.model_runs,
+                "delta_bic": _r(self.delta_bic), "spectral_gap": _r(self.spectral_gap),
+                "model_runs": self.model_runs,
                 "refitted": {n: {k: _r(v) for k, v in p.items()} for n, p in self.refits.items()}}
 
 
 @dataclass
 class DiagnosisStep:
-    """An added effect: its fitted parameters, the held-out gap before and after, evidence."""
+    """An added effect (``kind`` "effect"), or an effect the model has whose parameters were
+    refitted (``kind`` "recalibration"): its fitted parameters, the held-out gap before and
+    after, evidence. A recalibration also has its parameters before and after in the config's
+    terms (``params`` are the fitted ones, e.g. the friction's scale)."""
 
     name: str
     params: dict[str, float]
     gap_before: float
     gap_after: float
     evidence: dict
+    kind: str = "effect"
+    params_before: dict[str, float] = field(default_factory=dict)
+    params_after: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict:
+        if self.kind == "recalibration":
+            return {"name": self.name,
+                    "params_before": {k: _r(v) for k, v in self.params_before.items()},
+                    "params_after": {k: _r(v) for k, v in self.params_after.items()},
+                    "fitted": {k: _r(v) for k, v in self.params.items()},
+                    "gap_before": _r(self.gap_before), "gap_after": _r(self.gap_after),
+                    "evidence": self.evidence}
         return {"name": self.name, "params": {k: _r(v) for k, v in self.params.items()},
                 "gap_before": _r(self.gap_before), "gap_after": _r(self.gap_after),
                 "evidence": self.evidence}
@@ -217,10 +256,27 @@ class DiagnosisResult:
     config: Config
     before: PinPrediction
     after: PinPrediction
+    #: recalibrations of the baseline's own effects (kind "recalibration"), in the order taken
+    recalibrated: list[DiagnosisStep] = field(default_factory=list)
+    #: every step taken, both kinds, in order (the gap chart)
+    sequence: list[DiagnosisStep] = field(default_factory=list)
+    #: the verdict (:func:`explained_verdict`): False when the final gap stays above the floor
+    #: by more than the margin
+    explained: bool = True
+    explained_by: str = "gap"
+    explained_limit: float = float("nan")
+    #: where the final model and the pins still disagree (empty when explained)
+    remaining: list[dict] = field(default_factory=list)
 
     def to_json(self) -> dict:
-        return {"identified": list(self.identified), "gap_before": _r(self.gap_before),
+        return {"identified": list(self.identified),
+                "recalibrated": [s.to_json() for s in self.recalibrated],
+                "explained": bool(self.explained), "explained_by": self.explained_by,
+                "explained_limit": _r(self.explained_limit), "remaining": self.remaining,
+                "gap_before": _r(self.gap_before),
                 "gap_after": _r(self.gap_after), "steps": [s.to_json() for s in self.steps],
+                "sequence": [{"kind": s.kind, "name": s.name, "gap_before": _r(s.gap_before),
+                              "gap_after": _r(s.gap_after)} for s in self.sequence],
                 "where": self.where, "baseline_effects": list(self.baseline_effects),
                 "landed_support_N": _r(self.before.landed_support_N),
                 "fit_part_s": [_r(self.span_s[0]), _r(self.split_s)],
@@ -340,6 +396,8 @@ def _fit_rerun(cand: Candidate, cfg: Config, runner: _Runner, t_fit: tuple[float
         grid = np.linspace(0.05, 0.95, 7)
         for u in grid:
             sse_of(np.array([u]))
+        for u in getattr(cand, "seeds", ()):  # a recalibration's identified start
+            sse_of(np.array([u]))
         for offsets in _ZOOMS:
             if len(cache) >= max_evals:
                 break
@@ -426,6 +484,32 @@ def _fit_one(cand: Candidate, cfg: Config, pred: PinPrediction, runner: _Runner,
     return _fit_rerun(cand, cfg, runner, t_fit_rerun, settings.max_evals)[0]
 
 
+_MAPPED: tuple[Callable, list] | None = None
+
+
+def _call_mapped(i: int):
+    fn, items = _MAPPED
+    return fn(items[i])
+
+
+def _map(fn: Callable, items: list, jobs: int) -> tuple[list, bool]:
+    """``[fn(x) for x in items]``, in up to ``jobs`` forked worker processes where there are
+    several items (the fits of one round are independent); sequential inside a worker
+    process or with ``jobs`` 1. Returns the results and whether workers ran them."""
+    import multiprocessing as mp
+
+    global _MAPPED
+    if jobs <= 1 or len(items) <= 1 or mp.current_process().daemon \
+            or "fork" not in mp.get_all_start_methods():
+        return [fn(x) for x in items], False
+    _MAPPED = (fn, items)  # the workers inherit it (only indices and results are pickled)
+    try:
+        with mp.get_context("fork").Pool(min(jobs, len(items))) as pool:
+            return pool.map(_call_mapped, range(len(items)), chunksize=1), True
+    finally:
+        _MAPPED = None
+
+
 def _without(cfg: Config, name: str) -> Config:
     return replace_effects(cfg, [e for e in cfg.effects.enabled if e != name])
 
@@ -439,13 +523,15 @@ def _predict_like(runner: _Runner, cfg: Config, pred: PinPrediction, cand: Candi
 
 def _refit_added(steps: list, cfg: Config, pred: PinPrediction, runner: _Runner,
                  t_fit: tuple[float, float], t_fit_rerun: tuple[float, float],
-                 settings: DiagnoseSettings) -> tuple[Config, PinPrediction, dict]:
-    """One coordinate pass over the effects added in earlier rounds: each refitted with all
-    the others (and the new candidate) held. An effect fitted while another was missing
-    absorbs part of it (a low-pass the model lacks makes the friction fit high)."""
+                 settings: DiagnoseSettings, fitters: dict
+                 ) -> tuple[Config, PinPrediction, dict]:
+    """One coordinate pass over the steps of earlier rounds (added effects and
+    recalibrations, ``fitters[(kind, name)]`` the candidate or group of each): each refitted
+    with all the others (and the new candidate) held. An effect fitted while another was
+    missing absorbs part of it (a low-pass the model lacks makes the friction fit high)."""
     refits = {}
     for step in steps:
-        cand = CATALOGUE[step.name]
+        cand = fitters[(step.kind, step.name)]
         params = _fit_one(cand, cfg, pred, runner, t_fit, t_fit_rerun, settings)
         cfg = cand.apply(cfg, params)
         pred = _predict_like(runner, cfg, pred, cand)
@@ -454,9 +540,11 @@ def _refit_added(steps: list, cfg: Config, pred: PinPrediction, runner: _Runner,
 
 
 def _probe(cand: Candidate, cfg: Config, base: PinPrediction, runner: _Runner,
-           t_fit: tuple[float, float]) -> tuple[float, float]:
+           t_fit: tuple[float, float], t_probe: tuple[float, float] | None = None
+           ) -> tuple[float, float]:
     """The signature on the fit part (step 2): the score-test |t| and the explained share of
-    the residual power of the candidate's strongest footprint."""
+    the residual power of the candidate's strongest footprint. A candidate that re-runs the
+    model is probed on ``t_probe`` (the fit window) where that is shorter."""
     t0, t1 = t_fit
     seg = base.segment(t0, t1 - 1.0)
     noise = noise_variances(cfg, seg)
@@ -477,7 +565,9 @@ def _probe(cand: Candidate, cfg: Config, base: PinPrediction, runner: _Runner,
                 if t > best[0]:
                     best = (t, explained_fraction(res, foot, noise))
         return best
-    for probe_values in PROBES.get(cand.name, [{}]):
+    if cand.rerun and t_probe is not None:  # a long bag: the fit window bounds the cost
+        t1 = min(t1, t_probe[1])
+    for probe_values in getattr(cand, "probes", None) or PROBES.get(cand.name, [{}]):
         vals = {**cand.nominal(), **probe_values}
         if cand.rerun:
             probe = runner.predict(cand.apply(cfg, vals), t_end_s=t1)
@@ -599,108 +689,266 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
     say(f"baseline {list(cfg.effects.enabled) or 'none'}: held-out gap {g0.gap:.3f} "
         f"(RMS residual {g0.rms_residual_N / 1e3:.1f} kN, pin noise {g0.noise_rms_N / 1e3:.1f} kN)")
     current, cur_cfg, cur_gap = base_full, cfg, g0
-    steps: list[DiagnosisStep] = []
+    groups: list = []
+    if settings.recalibrate:
+        from hoist_estimator.diagnosis.recalibration import groups_for
+
+        groups = groups_for(cfg, rec)
+        if groups:
+            say("recalibration groups (the baseline's own effects): "
+                + ", ".join(g.name for g in groups))
+    fitters: dict = {("recalibration", g.name): g for g in groups}
+    fitters.update({("effect", c.name): c for c in CATALOGUE.values()})
+    steps: list[DiagnosisStep] = []        # added effects
+    recalibrated: list[DiagnosisStep] = []
+    sequence: list[DiagnosisStep] = []     # both, in order
     rounds: list[list[CandidateResult]] = []
     stop = "max_effects reached"
-    for _round in range(settings.max_effects):
+    cur_spec = spectral_gap(cfg, held(base_full))
+    while True:
+        offered = [("recalibration", g) for g in groups
+                   if g.name not in {s.name for s in recalibrated}]
+        if len(steps) < settings.max_effects:
+            offered += [("effect", c) for c in CATALOGUE.values()
+                        if c.name not in cur_cfg.effects.enabled]
+        if not offered:
+            stop = "max_effects reached"
+            break
         results = []
         n_eff = effective_samples(_residuals(held(current)))
-        for cand in CATALOGUE.values():
-            if cand.name in cur_cfg.effects.enabled:
-                continue
-            if cand.needs_load_change and load_span < settings.min_load_range:
-                cr = CandidateResult(cand.name, 0.0, False, note=(
+        testable = [(kind, cand) for kind, cand in offered
+                    if not (cand.needs_load_change and load_span < settings.min_load_range)]
+
+        def probe(item):
+            runs0 = runner.runs
+            t, share = _probe(item[1], cur_cfg, current, runner, t_fit, t_fit_rerun)
+            return t, share, runner.runs - runs0
+
+        # the rerun probes are the costly ones: those go to the workers
+        costly = [oc for oc in testable if oc[1].rerun]
+        probed, in_children = _map(probe, costly, settings.jobs)
+        if in_children:
+            runner.runs += sum(p[2] for p in probed)
+        signatures = {(oc[0], oc[1].name): p[:2] for oc, p in zip(costly, probed)}
+        for kind, cand in offered:
+            label = cand.name if kind == "effect" else f"recalibrate {cand.name}"
+            if (kind, cand) not in testable:
+                cr = CandidateResult(cand.name, 0.0, False, kind=kind, note=(
                     f"not testable: the hook load varies by {100 * load_span:.0f} % of its "
                     f"largest reading (needs {100 * settings.min_load_range:.0f} %: a lift-off "
                     "or set-down)"))
                 results.append(cr)
-                say(f"  signature {cand.name}: {cr.note}")
+                say(f"  signature {label}: {cr.note}")
                 continue
-            t, share = _probe(cand, cur_cfg, current, runner, t_fit)
+            t, share = signatures.get((kind, cand.name)) or probe((kind, cand))[:2]
             cr = CandidateResult(cand.name, t, t > settings.score_threshold
-                                 and share > settings.explained_threshold, explained=share)
+                                 and share > settings.explained_threshold, explained=share,
+                                 kind=kind)
             results.append(cr)
-            say(f"  signature {cand.name}: |t| = {t:.1f}, explains {100 * share:.0f} %"
+            say(f"  signature {label}: |t| = {t:.1f}, explains {100 * share:.0f} %"
                 + (" fired" if cr.fired else ""))
-        for cr in results:
-            if not cr.fired:
-                continue
-            cand = CATALOGUE[cr.name]
+
+        def fit_fired(cr: CandidateResult):
+            cand = fitters[(cr.kind, cr.name)]
             runs0 = runner.runs
-            cr.params = _fit_one(cand, cur_cfg, current, runner, t_fit, t_fit_rerun, settings)
-            new_cfg = cand.apply(cur_cfg, cr.params)
+            params = _fit_one(cand, cur_cfg, current, runner, t_fit, t_fit_rerun, settings)
+            new_cfg = cand.apply(cur_cfg, params)
             pred = _predict_like(runner, new_cfg, current, cand)
-            if steps:  # the earlier effects were fitted without this one: refit them once
-                new_cfg, pred, refits = _refit_added(steps, new_cfg, pred, runner, t_fit,
-                                                     t_fit_rerun, settings)
+            refits: dict = {}
+            if sequence:  # the earlier steps were fitted without this one: refit them once
+                new_cfg, pred, refits = _refit_added(sequence, new_cfg, pred, runner, t_fit,
+                                                     t_fit_rerun, settings, fitters)
                 if not cand.rerun and refits:
-                    cr.params = _fit_one(cand, new_cfg, pred, runner, t_fit, t_fit_rerun,
-                                         settings)
-                    new_cfg = cand.apply(new_cfg, cr.params)
+                    params = _fit_one(cand, new_cfg, pred, runner, t_fit, t_fit_rerun,
+                                      settings)
+                    new_cfg = cand.apply(new_cfg, params)
                     pred = pred.with_sensor_effects(new_cfg)
-                cr.refits = refits
-            cr.model_runs = runner.runs - runs0
+            seeds = dict(getattr(cand, "_seeds", {}))
+            return params, new_cfg, pred, refits, runner.runs - runs0, seeds
+
+        fired = [cr for cr in results if cr.fired]
+        outcomes, in_children = _map(fit_fired, fired, settings.jobs)
+        for cr, (params, new_cfg, pred, refits, runs, seeds) in zip(fired, outcomes):
+            cand = fitters[(cr.kind, cr.name)]
+            if seeds and hasattr(cand, "_seeds"):
+                cand._seeds.update(seeds)
+            if in_children:  # the runs were counted in the worker processes
+                runner.runs += runs
+            cr.params, cr.refits = params, refits
+            cr.model_runs = runs
             cr.fit_gap = gap(new_cfg, pred.segment(*t_fit)).gap
             gh = gap(new_cfg, held(pred))
             cr.heldout_gap = gh.gap
+            cr.spectral_gap = spectral_gap(new_cfg, held(pred))
             k = len(cand.params) + len(cand.discrete)
             cr.delta_bic = _delta_bic(gh.sse_N2, cur_gap.sse_N2, n_eff, k)
             cr.prediction, cr.config, cr.heldout = pred, new_cfg, gh
-            say(f"  fit {cand.name}: {_fmt(cr.params)}; held-out gap {cur_gap.gap:.3f} -> "
-                f"{gh.gap:.3f}, dBIC {cr.delta_bic:.0f}")
+            what = "fit" if cr.kind == "effect" else "refit"
+            say(f"  {what} {cr.name}: {_fmt(cr.params)}; held-out gap {cur_gap.gap:.3f} -> "
+                f"{gh.gap:.3f}, dBIC {cr.delta_bic:.0f}, spectral gap {cur_spec:.3f} -> "
+                f"{cr.spectral_gap:.3f}")
         rounds.append(results)
         fitted = [c for c in results if c.fired and math.isfinite(c.delta_bic)]
         if not fitted:
             stop = "no candidate's signature fired"
             break
-        best = min(fitted, key=lambda c: c.delta_bic)
+
+        def helps(c: CandidateResult) -> bool:
+            by_gap = (c.delta_bic < -settings.bic_threshold
+                      and c.heldout_gap <= (1.0 - settings.min_gain) * cur_gap.gap
+                      and (cur_gap.gap - c.heldout_gap >= settings.min_gap_drop
+                           or cur_gap.excess_rms_N - c.heldout.excess_rms_N
+                           >= settings.min_excess_drop * cur_gap.noise_rms_N))
+            if by_gap or not (c.kind == "recalibration" and c.name in _PHASE_FREE):
+                return by_gap
+            # a phase-free group (module recalibration): its spectra may decide, provided
+            # the held-out residual does not grow
+            return (c.spectral_gap <= (1.0 - settings.min_gain) * cur_spec
+                    and cur_spec - c.spectral_gap >= settings.min_gap_drop
+                    and c.heldout_gap <= cur_gap.gap)
+
+        good = [c for c in fitted if helps(c)]
+        best = min(good or fitted, key=lambda c: c.delta_bic)
         q_old, q_new = _ljung_box_total(held(current)), _ljung_box_total(held(best.prediction))
         best.whiteness = (q_old, q_new)
-        enough = (best.delta_bic < -settings.bic_threshold
-                  and best.heldout_gap <= (1.0 - settings.min_gain) * cur_gap.gap
-                  and (cur_gap.gap - best.heldout_gap >= settings.min_gap_drop
-                       or cur_gap.excess_rms_N - best.heldout.excess_rms_N
-                       >= settings.min_excess_drop * cur_gap.noise_rms_N))
-        if not enough:
+        if not good:
             stop = (f"no candidate helps enough (best {best.name}: held-out gap "
                     f"{cur_gap.gap:.3f} -> {best.heldout_gap:.3f}, dBIC {best.delta_bic:.0f}, "
                     f"Ljung-Box Q {q_old:.0f} -> {q_new:.0f})")
             break
-        for earlier in steps:
+        for earlier in sequence:
             if earlier.name in best.refits:
+                fitter = fitters[(earlier.kind, earlier.name)]
                 earlier.params = dict(best.refits[earlier.name])
-        steps.append(DiagnosisStep(best.name, dict(best.params), cur_gap.gap, best.heldout_gap,
-                                   {"score_t": _r(best.score_t), "delta_bic": _r(best.delta_bic),
-                                    "fit_gap": _r(best.fit_gap),
-                                    "n_eff_heldout": _r(n_eff),
-                                    "ljung_box_q_before": _r(q_old),
-                                    "ljung_box_q_after": _r(q_new),
-                                    "others": {c.name: {"score_t": _r(c.score_t),
-                                                        "heldout_gap": _r(c.heldout_gap),
-                                                        "delta_bic": _r(c.delta_bic)}
-                                               for c in results if c is not best}}))
-        say(f"added {best.name}: held-out gap {cur_gap.gap:.3f} -> {best.heldout_gap:.3f}")
+                if earlier.kind == "recalibration":
+                    earlier.params_after = fitter.physical(best.config)
+        evidence = {"score_t": _r(best.score_t), "explained": _r(best.explained),
+                    "delta_bic": _r(best.delta_bic), "fit_gap": _r(best.fit_gap),
+                    "n_eff_heldout": _r(n_eff),
+                    "spectral_gap_before": _r(cur_spec),
+                    "spectral_gap_after": _r(best.spectral_gap),
+                    "ljung_box_q_before": _r(q_old),
+                    "ljung_box_q_after": _r(q_new),
+                    "others": {(c.name if c.kind == "effect" else f"recalibrate {c.name}"):
+                               {"score_t": _r(c.score_t), "heldout_gap": _r(c.heldout_gap),
+                                "delta_bic": _r(c.delta_bic)}
+                               for c in results if c is not best}}
+        step = DiagnosisStep(best.name, dict(best.params), cur_gap.gap, best.heldout_gap,
+                             evidence, kind=best.kind)
+        if best.kind == "recalibration":
+            group = fitters[("recalibration", best.name)]
+            step.params_before = group.physical(cur_cfg)
+            step.params_after = group.physical(best.config)
+            if getattr(group, "seeded", False) and group.seeds:
+                step.evidence["calibrate_friction_scale"] = _r(_from_unit(group.params[0],
+                                                                          group.seeds[0]))
+            recalibrated.append(step)
+            say(f"recalibrated {best.name}: {_fmt(step.params_before)} -> "
+                f"{_fmt(step.params_after)}; held-out gap {cur_gap.gap:.3f} -> "
+                f"{best.heldout_gap:.3f}")
+        else:
+            steps.append(step)
+            say(f"added {best.name}: held-out gap {cur_gap.gap:.3f} -> {best.heldout_gap:.3f}")
+        sequence.append(step)
         current, cur_cfg, cur_gap = best.prediction, best.config, best.heldout
+        cur_spec = best.spectral_gap
         if _residual_is_white(held(current)):
             stop = "the held-out residual is white and uncorrelated with the inputs"
             break
-    else:
-        stop = "max_effects reached"
     from hoist_estimator.diagnosis.localise import localise
     where = localise(cfg, base_full, split)
     say(f"floor: the final model with the load mass {FLOOR_MASS_CHANGE:g} off, twice ...")
-    floor = floor_gap(cur_cfg, rec, current, split, **runner.kw)
+    floor = floor_gap(cur_cfg, rec, current, split, jobs=settings.jobs, **runner.kw)
     say(f"floor: {floor:.3f}, the held-out gap between those twins (final gap "
         f"{cur_gap.gap:.3f})")
     spec0, spec1 = spectral_gap(cfg, held(base_full)), spectral_gap(cur_cfg, held(current))
     say(f"spectral gap (the pins' PSDs, blind to the phase) {spec0:.3f} -> {spec1:.3f}")
+    phase_free = any(s.name in _PHASE_FREE for s in sequence)
+    explained, by, limit = explained_verdict(cur_gap.gap, floor, spec1, phase_free)
+    remaining = [] if explained else remaining_regions(cur_cfg, held(current), limit)
+    if explained:
+        say(f"explained: the final {'spectral gap' if by == 'spectral' else 'held-out gap'} "
+            f"{spec1 if by == 'spectral' else cur_gap.gap:.3f} is within the margin "
+            f"({limit:.3f})")
+    else:
+        say(f"NOT explained: the final {'spectral gap' if by == 'spectral' else 'held-out gap'}"
+            f" {spec1 if by == 'spectral' else cur_gap.gap:.3f} stays above the floor's "
+            f"margin ({limit:.3f}); {len(remaining)} regions of disagreement remain")
     return DiagnosisResult(
         identified=[s.name for s in steps], gap_before=g0.gap, gap_after=cur_gap.gap,
         steps=steps, where=where, rounds=rounds,
         baseline_effects=list(cfg.effects.enabled), split_s=split, span_s=span,
         stop_reason=stop, elapsed_s=time.perf_counter() - t_start, model_runs=runner.runs,
         floor_gap=floor, spectral_gap_before=spec0, spectral_gap_after=spec1, config=cur_cfg,
-        before=base_full, after=current)
+        before=base_full, after=current, recalibrated=recalibrated, sequence=sequence,
+        explained=explained, explained_by=by, explained_limit=limit, remaining=remaining)
+
+
+_PHASE_FREE = frozenset({"wire_damping"})
+
+#: The margin of the verdict (:func:`explained_verdict`): a final held-out gap up to
+#: ``max(EXPLAINED_FLOOR_FACTOR x floor, floor + EXPLAINED_MARGIN)`` is what the model's
+#: stick-slip and the pin noise leave; for a model with a phase-free effect among its steps
+#: (``wire_damping``) the spectral gap up to ``EXPLAINED_SPECTRAL_LIMIT``.
+EXPLAINED_FLOOR_FACTOR = 2.0
+EXPLAINED_MARGIN = 0.1
+EXPLAINED_SPECTRAL_LIMIT = 0.15
+
+
+def explained_verdict(final_gap: float, floor: float, final_spectral_gap: float,
+                      phase_free: bool) -> tuple[bool, str, float]:
+    """Whether the final model explains the bag: (explained, "gap" or "spectral", the limit
+    it was judged against). The held-out gap must not exceed
+    ``max(EXPLAINED_FLOOR_FACTOR floor, floor + EXPLAINED_MARGIN)`` (a floor that could not
+    be computed counts as 0); after a phase-free step the spectral gap decides, against
+    ``EXPLAINED_SPECTRAL_LIMIT``."""
+    if phase_free and math.isfinite(final_spectral_gap):
+        return final_spectral_gap <= EXPLAINED_SPECTRAL_LIMIT, "spectral", \
+            EXPLAINED_SPECTRAL_LIMIT
+    f = floor if math.isfinite(floor) else 0.0
+    limit = max(EXPLAINED_FLOOR_FACTOR * f, f + EXPLAINED_MARGIN)
+    return bool(math.isfinite(final_gap) and final_gap <= limit), "gap", limit
+
+
+#: Window of :func:`remaining_regions` [s].
+REMAINING_WINDOW_S = 30.0
+
+
+def remaining_regions(cfg: Config, held: PinPrediction, limit: float,
+                      window_s: float = REMAINING_WINDOW_S, most: int = 12) -> list[dict]:
+    """Where the final model and the pins still disagree on the held-out part: per pin its
+    held-out gap (``kind`` "sensors"), and the ``window_s`` windows whose own gap (normalised
+    by the pin's held-out variance) exceeds ``limit`` (``kind`` "time"; the largest ``most``
+    first), with the residual's mean and RMS beyond the noise there."""
+    out: list[dict] = []
+    windows: list[dict] = []
+    for tr, var in zip(held.traces, noise_variances(cfg, held)):
+        pin = f"{tr.crane}/{tr.sensor_id}"
+        r = np.asarray(tr.residual_N, float)
+        y = np.asarray(tr.pin_force_N, float)
+        ok = np.isfinite(r) & np.isfinite(y)
+        if np.count_nonzero(ok) < 8:
+            continue
+        t, r, y = tr.t_s[ok], r[ok], y[ok]
+        den = float(np.mean((y - y.mean()) ** 2))
+        if den <= 0:
+            continue
+        g = math.sqrt(max(float(np.mean(r * r)) - var, 0.0) / den)
+        out.append({"kind": "sensors", "pin": pin, "heldout_gap": _r(g),
+                    "mean_residual_N": _r(float(np.mean(r)))})
+        for a in np.arange(t[0], t[-1], window_s):
+            m = (t >= a) & (t < a + window_s)
+            if np.count_nonzero(m) < 8:
+                continue
+            ms = float(np.mean(r[m] ** 2))
+            gw = math.sqrt(max(ms - var, 0.0) / den)
+            if gw > limit:
+                windows.append({"kind": "time", "pin": pin, "t_start_s": _r(float(a)),
+                                "t_end_s": _r(float(min(a + window_s, t[-1]))),
+                                "gap": _r(gw), "mean_residual_N": _r(float(np.mean(r[m]))),
+                                "excess_rms_N": _r(math.sqrt(max(ms - var, 0.0)))})
+    windows.sort(key=lambda w: -(w["gap"] or 0.0))
+    return out + windows[:most]
 
 
 #: Relative change of the load mass for :func:`floor_gap` [-]: 600 kg on 6000 t, far below what
@@ -709,18 +957,20 @@ FLOOR_MASS_CHANGE = 1e-4
 
 
 def floor_gap(cfg: Config, rec: Recording, pred: PinPrediction, split_s: float,
-              **predict_kw) -> float:
+              jobs: int = 1, **predict_kw) -> float:
     """The floor of a diagnosis (module docstring, step 5) [-]: RMS over the two signs of the
     :func:`~hoist_estimator.diagnosis.gap.model_spread` from ``split_s`` [s] on between ``pred``
     (``predict_pins(cfg, rec, **predict_kw)``) and the prediction of ``cfg`` with the load
-    mass times ``1 +- FLOOR_MASS_CHANGE``."""
+    mass times ``1 +- FLOOR_MASS_CHANGE`` (the two runs in ``jobs`` worker processes)."""
     held = pred.segment(split_s, None)
-    spreads = []
-    for sign in (1.0, -1.0):
+
+    def spread(sign: float) -> float:
         load = dataclasses.replace(cfg.load,
                                    mass_t=cfg.load.mass_t * (1.0 + sign * FLOOR_MASS_CHANGE))
         other = predict_pins(dataclasses.replace(cfg, load=load), rec, **predict_kw)
-        spreads.append(model_spread(held, other.segment(split_s, None)))
+        return model_spread(held, other.segment(split_s, None))
+
+    spreads = _map(spread, [1.0, -1.0], jobs)[0]
     return math.sqrt(float(np.mean(np.square(spreads))))
 
 
