@@ -244,6 +244,11 @@ class Adapter:
             self._issue(f"unreadable {self.msgtype}: {type(err).__name__}: {err}")
             return []
 
+    @property
+    def dropped(self) -> int:
+        """Messages that made no sample and never will (an Imu message without a heave)."""
+        return 0
+
     def _issue(self, text: str) -> None:
         self.issues += 1
         self.last_issue = text
@@ -308,6 +313,11 @@ class ImuAdapter(Adapter):
         super().__init__(topic)
         self.combiner = combiner
         self.tolerance = float(quaternion_tolerance)
+
+    @property
+    def dropped(self) -> int:
+        """Imu messages dropped because no heave had arrived for them."""
+        return self.combiner.waiting
 
     def _convert(self, msg, t_ns, by_receive):
         o, w = msg.orientation, msg.angular_velocity

@@ -471,6 +471,8 @@ class HookLoadEstimatorNode:
                                 f"stamp: stamped with the receive time")
             if a.issues:
                 problems.append(f"{a.issues} with a problem, the last: {a.last_issue}")
+            if a.dropped:
+                problems.append(f"{a.dropped} dropped (no heave for them)")
             st.level = bytes([1 if problems else 0])
             st.name = f"hoist_estimator/adapter/{a.topic}"
             st.message = "; ".join(problems) or f"receiving {a.msgtype}"
@@ -478,6 +480,7 @@ class HookLoadEstimatorNode:
             st.values = [KeyValue(key=k, value=str(v)) for k, v in (
                 ("msgtype", a.msgtype), ("messages", a.messages),
                 ("receive_time_stamped", a.receive_stamped), ("issues", a.issues),
+                ("dropped", a.dropped),
                 ("last_issue", a.last_issue))]
             arr.status.append(st)
         self._diag_pub.publish(arr)

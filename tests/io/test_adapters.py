@@ -135,6 +135,11 @@ def test_mru_pairing_does_not_depend_on_arrival_order():
         results.append([(x.t_ns, x.sample) for x in out])
     assert results[0] == results[1] and len(results[0]) == 2
     assert [s.heave_m for _, s in results[0]] == [0.0, 0.1]
+    # an Imu message with no heave before the next one: dropped, and counted
+    comb = MruCombiner()
+    imu = ImuAdapter("i", comb)
+    assert imu.convert(_imu(T0, q1), 0) == [] and imu.convert(_imu(T0 + 10**8, q2), 0) == []
+    assert imu.dropped == 1
 
 
 def test_heave_rate_derived_from_point_stamped_and_float64():
