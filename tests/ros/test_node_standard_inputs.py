@@ -2,7 +2,8 @@
 WrenchStamped load cells, JointState winches) by the bag player in another process, observed by
 an rclpy subscriber in a third: the same estimates as the offline replay of the same lift
 written in the package's own messages; a Float64 load cell without a header is stamped with
-the receive time and /diagnostics says so."""
+the receive time and /diagnostics says so; a bad inputs section stops the node with one
+error line."""
 from __future__ import annotations
 
 import json
@@ -114,3 +115,17 @@ def test_float64_pins_without_header_are_stamped_on_arrival(twins, ros_env, tmp_
     # the pins were used: the node's pin sources received them (at the receive time)
     pins = [x for x in lines if x["kind"] == "diag" and x["name"] == "hoist_estimator/input/ps/pin1"]
     assert pins and int(pins[-1]["values"]["accepted"]) >= 30, pins[-1:]
+
+
+def test_a_bad_inputs_section_stops_the_node_with_one_error_line(ros_env, tmp_path):
+    params = tmp_path / "bad.params.yaml"
+    params.write_text(
+        "/**/hook_load_estimator:\n  ros__parameters:\n    inputs:\n      cranes:\n"
+        "        ps:\n          pin1: {type: wrench, topic: crane/ps/cell1, force: sideways}\n",
+        encoding="utf-8")
+    r = subprocess.run(CLI + ["node", "--ros-args", "--params-file", str(params)],
+                       env=_env(ros_env), capture_output=True, text=True, timeout=120)
+    assert r.returncode == 1, r.stderr[-2000:]
+    errors = [x for x in r.stderr.splitlines() if "[ERROR]" in x]
+    assert len(errors) == 1 and "inputs.cranes.ps.pin1.force: 'sideways' is not one of" in \
+        errors[0], r.stderr[-2000:]
