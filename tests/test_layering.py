@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-CORE = ("physics", "waves", "estimation", "diagnosis", "simulation")
+CORE = ("physics", "waves", "estimation", "diagnosis", "simulation", "fleet")
 
 
 @pytest.mark.parametrize("package", CORE)

@@ -31,7 +31,7 @@ COMMANDS = ("replay", "calibrate", "diagnose")
 OUTPUT_OPTIONS = {
     "replay": {"out": "estimates", "params_out": "params.yaml", "plot": "lift.png"},
     "calibrate": {"params_out": "params.yaml"},
-    "diagnose": {"report": "report"},
+    "diagnose": {"report": "report", "params_out": "params.yaml"},
 }
 
 #: The commands print to stdout and stderr; one task at a time per process keeps each bag's
