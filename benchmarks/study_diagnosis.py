@@ -1,4 +1,4 @@
-"""Study (issue #6, points 1-3, 6): the missing-effect workflow on a batch of random cases.
+"""Study: the missing-effect workflow on a batch of random cases.
 
 For every catalogue effect, ``--seeds`` bags with it hidden (drawn from the documented ranges of
 :mod:`hoist_estimator.diagnosis.cases`), as many controls (truth = baseline) and as many bags
@@ -8,7 +8,8 @@ with two hidden effects (``sheave_friction`` + ``sensor_dynamics``); controls ar
 diagnosed from the config's effects less the hidden ones. Writes
 ``benchmarks/results/diagnosis_study.json`` and ``.md``: the confusion matrix (hidden ->
 identified), per effect the share named, the share whose held-out gap shrank by at least 50 %,
-and the median shrink; run times.
+and the median shrink; run times; the share of cases where no baseline effect was
+recalibrated and the share the verdict calls explained.
 
     .venv/bin/python benchmarks/study_diagnosis.py [--seeds 10] [--first-seed 1000] [--jobs 2]
 """
@@ -50,6 +51,9 @@ def _one(job):
             "spectral_gap_after": res.spectral_gap_after,
             "elapsed_s": time.perf_counter() - t0, "model_runs": res.model_runs,
             "params": {s.name: s.params for s in res.steps},
+            "recalibrated": [s.name for s in res.recalibrated],
+            "recalibrated_params": {s.name: s.params_after for s in res.recalibrated},
+            "explained": res.explained,
             "values": {k: dict(v) for k, v in case.values.items()}}
 
 
@@ -106,7 +110,10 @@ def main() -> int:
             "cases": len(sel), "named_share": float(np.mean(named)),
             "shrink_ge_50_share": float(np.mean([n and s >= 0.5 for n, s in zip(named, shrink)])),
             "median_shrink": float(np.median(shrink)), "min_shrink": float(np.min(shrink)),
-            "median_elapsed_s": float(np.median([r["elapsed_s"] for r in sel]))}
+            "median_elapsed_s": float(np.median([r["elapsed_s"] for r in sel])),
+            "nothing_recalibrated_share": float(np.mean([not r.get("recalibrated")
+                                                         for r in sel])),
+            "explained_share": float(np.mean([bool(r.get("explained", True)) for r in sel]))}
     out = {"machine": machine(), "seeds": args.seeds, "first_seed": args.first_seed,
            "duration_s": args.duration, "wall_s": wall, "per_group": per,
            "confusion": {k: dict(v) for k, v in confusion.items()}, "cases": rows}
@@ -119,15 +126,20 @@ def main() -> int:
              f"seeds {args.first_seed}-{args.first_seed + args.seeds - 1}; "
              f"{machine()['cpu_model']}, {args.jobs} jobs, {wall / 60:.1f} min.", "",
              "| hidden | cases | named | named and gap -50 % | median shrink | min shrink | "
-             "median time [s] |", "|---|---|---|---|---|---|---|"]
+             "median time [s] | nothing recalibrated | explained |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for g, p in per.items():
         if g.startswith("none"):  # a control has nothing to shrink: "named" means identified == []
             lines.append(f"| {g} | {p['cases']} | {100 * p['named_share']:.0f} % | - | - | - | "
-                         f"{p['median_elapsed_s']:.0f} |")
+                         f"{p['median_elapsed_s']:.0f} | "
+                         f"{100 * p['nothing_recalibrated_share']:.0f} % | "
+                         f"{100 * p['explained_share']:.0f} % |")
             continue
         lines.append(f"| {g} | {p['cases']} | {100 * p['named_share']:.0f} % | "
                      f"{100 * p['shrink_ge_50_share']:.0f} % | {100 * p['median_shrink']:.0f} % |"
-                     f" {100 * p['min_shrink']:.0f} % | {p['median_elapsed_s']:.0f} |")
+                     f" {100 * p['min_shrink']:.0f} % | {p['median_elapsed_s']:.0f} | "
+                     f"{100 * p['nothing_recalibrated_share']:.0f} % | "
+                     f"{100 * p['explained_share']:.0f} % |")
     lines += ["", "Confusion (rows hidden, columns identified):", "",
               "| hidden \\ identified | " + " | ".join(cols) + " |",
               "|---" * (len(cols) + 1) + "|"]

@@ -8,7 +8,9 @@ adds, the held-out gap at least halves, and ``--report`` writes a page whose fig
 wrote is replaced); ``--baseline-effects ""``
 means no effect, and on a control bag whose truth has none nothing is identified; bad effect
 names, a missing bag and a bag without pins exit 1 with one line on stderr and write nothing;
-``--help`` teaches the gap.
+``--help`` teaches the gap. A bag whose friction is 1.8 times the config's gives its
+recalibration in ``recalibrated`` and ``--params-out`` writes a parameters file that ``replay
+--params`` reads; a bag with a pin drift nothing explains says so in words, with exit 0.
 """
 from __future__ import annotations
 
@@ -208,3 +210,75 @@ def test_report_replaces_an_earlier_report_only_after_success(control_bag, tmp_p
         report_mod.write_report(result, cfg, out)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
+
+
+def _start(*args: object) -> subprocess.Popen:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    return subprocess.Popen([*CLI, *map(str, args)], cwd=REPO, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+@pytest.fixture(scope="module")
+def recal_runs(tmp_path_factory):
+    """Two 240 s bags run through the CLI at the same time: the friction 1.8 times the
+    config's (``--json --params-out``), and a pin drifting by 25 kN (the text summary)."""
+    from hoist_estimator.diagnosis.cases import draw_recal_case, simulate_recal_case
+
+    cfg = load_config()
+    tmp = tmp_path_factory.mktemp("recal_cli")
+    case = draw_recal_case(cfg, ("friction",), 21, duration_s=240.0)
+    case = type(case)({"friction": 1.8}, case.baseline, case.scenario, case.seed)
+    rec, _ = simulate_recal_case(cfg, case)
+    write_recording(rec, tmp / "friction")
+    drift = draw_recal_case(cfg, (), 22, duration_s=240.0, drift=True)
+    drift = type(drift)({}, drift.baseline, drift.scenario, drift.seed,
+                        ("ps", 1, 25e3, "ramp"))
+    rec, _ = simulate_recal_case(cfg, drift)
+    write_recording(rec, tmp / "drift")
+    params = tmp / "crane.params.yaml"
+    a = _start(tmp / "friction", "--json", "--params-out", params)
+    b = _start(tmp / "drift")
+    out_a, err_a = a.communicate(timeout=600)
+    out_b, err_b = b.communicate(timeout=600)
+    return tmp, params, (a.returncode, out_a, err_a), (b.returncode, out_b, err_b)
+
+
+def test_recalibrated_friction_json_and_params_out(recal_runs):
+    tmp, params, (rc, out, err), _ = recal_runs
+    assert rc == 0, err[-3000:]
+    doc = json.loads(out)
+    assert {"identified", "recalibrated", "explained", "explained_limit", "remaining",
+            "sequence", "params_out"} <= set(doc)
+    assert [s["name"] for s in doc["recalibrated"]] == ["sheave_friction"], doc["recalibrated"]
+    step = doc["recalibrated"][0]
+    assert {"name", "params_before", "params_after", "gap_before", "gap_after",
+            "evidence"} <= set(step)
+    cfg = load_config()
+    mu0 = cfg.effects.sheave_friction.mu_kin
+    assert step["params_before"]["mu_kin"] == pytest.approx(mu0)
+    assert step["params_after"]["mu_kin"] == pytest.approx(1.8 * mu0, rel=0.10)
+    assert doc["explained"] is True
+    from hoist_estimator.estimation.crane_parameters import load_parameters
+
+    learned = load_parameters(params)
+    assert set(learned.friction) == {"ps", "sb"} and learned.source == "diagnose"
+    assert learned.friction["ps"].mu_kin == pytest.approx(step["params_after"]["mu_kin"],
+                                                          rel=1e-5)
+    # replay starts from it
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+    proc = subprocess.run([sys.executable, "-m", "hoist_estimator.cli", "replay",
+                           str(tmp / "friction"), "--params", str(params), "--json"],
+                          cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    # an existing parameters file is replaced only with --overwrite
+    line = _one_error_line(_run(tmp / "friction", "--params-out", params))
+    assert "--params-out" in line and "--overwrite" in line
+
+
+def test_unexplained_drift_is_said_in_words_with_exit_0(recal_runs):
+    _, _, _, (rc, out, err) = recal_runs
+    assert rc == 0, err[-3000:]
+    assert "explained: NO" in out, out
+    assert "ps/1" in out  # the drifting pin is named where the disagreement remains
