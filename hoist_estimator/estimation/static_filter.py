@@ -91,6 +91,7 @@ class LevelFilterSettings:
     b_common_limit: float = 0.025
     b_common_track: float = 0.005
     b_common_track_s: float = 30.0
+    hold_f_idle: bool = True
 
 
 class CraneLoadFilter:
@@ -132,6 +133,7 @@ class CraneLoadFilter:
         self._b_anchor = 1.0
         self.load_moved_s = -math.inf
         self._c_now = float("nan")
+        self._attributed = False
 
     @property
     def level_before_operation(self) -> float | None:
@@ -243,6 +245,7 @@ class CraneLoadFilter:
                 self.P[i, i] = var_b[i - 1] + self.s.b_sigma0 ** 2
         self._b_anchor = float(np.mean(self.x[1:]))
         self.attributions.append((t_s, change, friction))
+        self._attributed = True
         self._f_pre = self._p_pre = self._op_end = None
 
     def _common_change(self, t_s: float) -> None:
@@ -265,7 +268,9 @@ class CraneLoadFilter:
         i = int(sensor_id)
         h = c * self.x[i] * self.x[0]
         H = np.zeros(1 + self.n)
-        H[0] = c * self.x[i]
+        if (operating or self.fast or self._f_pre is not None or not self._attributed
+                or not self.s.hold_f_idle):
+            H[0] = c * self.x[i]
         if not operating:
             H[i] = c * self.x[0]     # b_i are held while the winches move
         PH = self.P @ H

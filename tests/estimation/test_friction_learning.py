@@ -7,6 +7,7 @@ coupled model in waves is studied in ``benchmarks/study_friction_learning.py``.
 """
 from __future__ import annotations
 
+import math
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from hoist_estimator.errors import InputError
 from hoist_estimator.estimation.coupled_plant import make_plant
 from hoist_estimator.estimation.crane_parameters import (CraneParameters, LearnedFriction,
                                                          load_parameters, save_parameters)
+from hoist_estimator.estimation.estimator import EstimatorSettings
 from hoist_estimator.estimation.friction_learning import (CONVERGED, FrictionLearner,
                                                           FrictionLearningSettings)
 from hoist_estimator.estimation.replay import (replay, static_errors_after_operations,
@@ -146,15 +148,25 @@ def test_static_friction_far_from_the_configs_ratio():
 
 
 def test_matched_friction_is_no_worse_than_before():
-    """The config's own friction: learned within 2 % and the estimate as accurate as the
-    estimator without learning (the fixed attribution threshold)."""
-    rec, _ = _case(1.0, 1.0, 7)
-    res = _replay(rec)
-    fl = res.estimator.friction("ps")
-    assert fl.scale == pytest.approx(1.0, abs=0.02)
-    err = truth_errors(res, rec)["ps"]
-    assert err["hook_load_rms_percent"] < 0.25
-    assert max(abs(e) for _, e in static_errors_after_operations(res, rec, "ps")) < 0.002
+    """The config's own friction: learned within the learner's own 2 sigma (about 2.5 % 1-sigma
+    after ten operations) and the estimate as accurate as the estimator without learning (the
+    fixed attribution threshold) on the same bags. Over
+    single bags the RMS is set by which stick-slip level an operation or two end on (0.16-0.29 %
+    either way), so the comparison is over three."""
+    fixed = EstimatorSettings(friction=FrictionLearningSettings(enabled=False))
+    rms_learn, rms_fixed = [], []
+    for seed in (7, 8, 9):
+        rec, _ = _case(1.0, 1.0, seed)
+        res = _replay(rec)
+        fl = res.estimator.friction("ps")
+        assert abs(math.log(fl.scale)) <= 2.0 * fl.log_sigma < 0.06
+        rms_learn.append(truth_errors(res, rec)["ps"]["hook_load_rms_percent"])
+        assert max(abs(e) for _, e in static_errors_after_operations(res, rec, "ps")) < 0.002
+        ref = replay(CFG, rec.without_truth(), plant=make_plant(CFG, ["ps"], "reeving"),
+                     settings=fixed)
+        rms_fixed.append(truth_errors(ref, rec)["ps"]["hook_load_rms_percent"])
+    assert max(rms_learn) < 0.32
+    assert np.mean(rms_learn) <= 1.15 * np.mean(rms_fixed)
 
 
 def test_a_load_picked_up_during_a_hoist_is_a_load_change_not_friction():
