@@ -8,9 +8,10 @@ adds, the held-out gap at least halves, and ``--report`` writes a page whose fig
 wrote is replaced); ``--baseline-effects ""``
 means no effect, and on a control bag whose truth has none nothing is identified; bad effect
 names, a missing bag and a bag without pins exit 1 with one line on stderr and write nothing;
-``--help`` teaches the gap. A bag whose friction is 1.8 times the config's gives its
-recalibration in ``recalibrated`` and ``--params-out`` writes a parameters file that ``replay
---params`` reads; a bag with a pin drift nothing explains says so in words, with exit 0.
+``--help`` teaches the gap. A bag with a pin drift nothing explains says so in words, with
+exit 0, its JSON has the verdict's keys, and ``--params-out`` writes a parameters file that
+``replay --params`` reads (a friction recalibrated within 10 % is
+``tests/diagnosis/test_recalibration.py``).
 """
 from __future__ import annotations
 
@@ -212,73 +213,59 @@ def test_report_replaces_an_earlier_report_only_after_success(control_bag, tmp_p
     assert sorted(p.name for p in tmp_path.iterdir()) == ["report"]
 
 
-def _start(*args: object) -> subprocess.Popen:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
-    return subprocess.Popen([*CLI, *map(str, args)], cwd=REPO, env=env, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-
-
 @pytest.fixture(scope="module")
-def recal_runs(tmp_path_factory):
-    """Two 240 s bags run through the CLI at the same time: the friction 1.8 times the
-    config's (``--json --params-out``), and a pin drifting by 25 kN (the text summary)."""
+def drift_run(tmp_path_factory):
+    """A 240 s bag whose pin ps/1 drifts by 25 kN (a ramp no catalogue effect makes),
+    diagnosed in text mode with --report (its diagnosis.json is the --json document) and
+    --params-out."""
     from hoist_estimator.diagnosis.cases import draw_recal_case, simulate_recal_case
 
     cfg = load_config()
     tmp = tmp_path_factory.mktemp("recal_cli")
-    case = draw_recal_case(cfg, ("friction",), 21, duration_s=240.0)
-    case = type(case)({"friction": 1.8}, case.baseline, case.scenario, case.seed)
-    rec, _ = simulate_recal_case(cfg, case)
-    write_recording(rec, tmp / "friction")
     drift = draw_recal_case(cfg, (), 22, duration_s=240.0, drift=True)
     drift = type(drift)({}, drift.baseline, drift.scenario, drift.seed,
                         ("ps", 1, 25e3, "ramp"))
     rec, _ = simulate_recal_case(cfg, drift)
     write_recording(rec, tmp / "drift")
     params = tmp / "crane.params.yaml"
-    a = _start(tmp / "friction", "--json", "--params-out", params)
-    b = _start(tmp / "drift")
-    out_a, err_a = a.communicate(timeout=600)
-    out_b, err_b = b.communicate(timeout=600)
-    return tmp, params, (a.returncode, out_a, err_a), (b.returncode, out_b, err_b)
+    proc = _run(tmp / "drift", "--params-out", params, "--report", tmp / "report",
+                timeout=900.0)
+    return tmp, params, proc
 
 
-def test_recalibrated_friction_json_and_params_out(recal_runs):
-    tmp, params, (rc, out, err), _ = recal_runs
-    assert rc == 0, err[-3000:]
-    doc = json.loads(out)
-    assert {"identified", "recalibrated", "explained", "explained_limit", "remaining",
-            "sequence", "params_out"} <= set(doc)
-    assert [s["name"] for s in doc["recalibrated"]] == ["sheave_friction"], doc["recalibrated"]
-    step = doc["recalibrated"][0]
-    assert {"name", "params_before", "params_after", "gap_before", "gap_after",
-            "evidence"} <= set(step)
-    cfg = load_config()
-    mu0 = cfg.effects.sheave_friction.mu_kin
-    assert step["params_before"]["mu_kin"] == pytest.approx(mu0)
-    assert step["params_after"]["mu_kin"] == pytest.approx(1.8 * mu0, rel=0.10)
-    assert doc["explained"] is True
+def test_unexplained_drift_json_params_out_and_words(drift_run):
+    tmp, params, proc = drift_run
+    assert proc.returncode == 0, proc.stderr[-3000:]  # a finding, not an error
+    out = proc.stdout
+    assert "explained: NO" in out, out
+    assert "ps/1" in out  # the drifting pin is named where the disagreement remains
+    assert f"parameters file: {params}" in out
+    doc = json.loads((tmp / "report" / "diagnosis.json").read_text())
+    assert {"identified", "recalibrated", "explained", "explained_by", "explained_limit",
+            "remaining", "sequence"} <= set(doc)
+    assert doc["explained"] is False and doc["explained_by"] == "gap"
+    assert doc["gap_after"] > doc["explained_limit"]
+    worst = max((r for r in doc["remaining"] if r["kind"] == "sensors"),
+                key=lambda r: r["heldout_gap"])
+    assert worst["pin"] == "ps/1"
+    for step in doc["recalibrated"]:
+        assert {"name", "params_before", "params_after", "gap_before", "gap_after",
+                "evidence"} <= set(step)
     from hoist_estimator.estimation.crane_parameters import load_parameters
 
+    cfg = load_config()
     learned = load_parameters(params)
     assert set(learned.friction) == {"ps", "sb"} and learned.source == "diagnose"
-    assert learned.friction["ps"].mu_kin == pytest.approx(step["params_after"]["mu_kin"],
-                                                          rel=1e-5)
+    if not doc["recalibrated"]:  # the model's friction, unchanged
+        assert learned.friction["ps"].mu_kin == pytest.approx(
+            cfg.effects.sheave_friction.mu_kin)
     # replay starts from it
     env = dict(os.environ)
     env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
     proc = subprocess.run([sys.executable, "-m", "hoist_estimator.cli", "replay",
-                           str(tmp / "friction"), "--params", str(params), "--json"],
+                           str(tmp / "drift"), "--params", str(params), "--json"],
                           cwd=REPO, env=env, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    # an existing parameters file is replaced only with --overwrite
-    line = _one_error_line(_run(tmp / "friction", "--params-out", params))
+    # an existing parameters file is replaced only with --overwrite (refused before the run)
+    line = _one_error_line(_run(tmp / "drift", "--params-out", params))
     assert "--params-out" in line and "--overwrite" in line
-
-
-def test_unexplained_drift_is_said_in_words_with_exit_0(recal_runs):
-    _, _, _, (rc, out, err) = recal_runs
-    assert rc == 0, err[-3000:]
-    assert "explained: NO" in out, out
-    assert "ps/1" in out  # the drifting pin is named where the disagreement remains
