@@ -13,7 +13,9 @@ The gate tests each reading against what the physics allows before the filter se
   filter is still catching up with), plus, while the winches move, what they can do to the
   load in the time since the last accepted reading (``operating_rate_per_s``);
 * **pair**: while the winches stand still, the two pins' implied levels agree to
-  ``pair_tolerance`` (the model carries their friction ratio); the one further from ``f`` is
+  ``pair_tolerance`` or ``gate_sigma`` sigmas, whichever is wider (the model carries their
+  friction ratio; in waves their sheaves slip at different moments too, as the dynamic
+  uncertainty in the sigma says); the one further from ``f`` is
   the odd one out (while they move, the pins' sheaves slip at different moments, up to a
   whole friction step apart, and only the level test applies);
 * **stuck**: a reading bit-identical to the last ``stuck_samples`` of its pin is a frozen
@@ -55,7 +57,10 @@ class PlausibilitySettings:
         The same while the winches move [-] (the model's sheaves pass from one stick-slip
         state to the other out of step with the real ones: up to a few percent).
     pair_tolerance : float
-        Largest relative difference of the two pins' implied levels [-].
+        Relative difference of the two pins' implied levels that always passes [-]; in waves
+        the limit is ``gate_sigma`` times the reading's sigma where that is wider (a crane
+        whose static friction is far from the config's ratio to the kinetic has pins 2.0-2.2 %
+        apart at wave peaks, a light load in Hs 2 m: a fixed 2 % held them out).
     operating_rate_per_s : float
         Relative change of the load per second the winches can make while they move [1/s]
         (a lift-off transfers the load in tens of seconds; 0.2/s is five times that).
@@ -171,12 +176,13 @@ class PinGate:
         others = [] if operating or persistent else [
             p.last_implied for sid, p in self._pins.items()
             if sid != sensor_id and math.isfinite(p.last_implied) and p.bad_since is None]
+        pair_limit = max(self.s.pair_tolerance, self.s.gate_sigma * sigma_rel)
         for other in others:
             pair = implied_N / other - 1.0
-            if abs(pair) > self.s.pair_tolerance and abs(dev) > abs(other / level_N - 1.0):
+            if abs(pair) > pair_limit and abs(dev) > abs(other / level_N - 1.0):
                 return self._bad(st, t_s, f"pin {sensor_id} disagrees with the other pin by "
-                                 f"{100 * pair:+.1f} % (limit {100 * self.s.pair_tolerance:.1f} %)",
-                                 dev, self.s.pair_tolerance, pair=True)
+                                 f"{100 * pair:+.1f} % (limit {100 * pair_limit:.1f} %)",
+                                 dev, pair_limit, pair=True)
         return self._ok(st, t_s)
 
     def _ok(self, st: _PinState, t_s: float) -> PinVerdict:
