@@ -93,6 +93,10 @@ def main() -> int:
     with mp.get_context("fork").Pool(args.jobs) as pool:
         for i, r in enumerate(pool.imap_unordered(_one, jobs), 1):
             rows.append(r)
+            # partial results as they come (a study stopped early keeps what it has)
+            RESULTS.mkdir(exist_ok=True)
+            (RESULTS / f"{args.name}.json").write_text(
+                json.dumps({"partial": i < len(jobs), "cases": rows}, indent=1) + "\n")
             print(f"[{i}/{len(jobs)} {time.perf_counter() - t0:6.0f} s] {r['group']:40s}"
                   f" -> {_label(r['identified']):40s} gap {r['gap_before']:.3f} -> "
                   f"{r['gap_after']:.3f}", flush=True)

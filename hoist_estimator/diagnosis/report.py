@@ -384,6 +384,10 @@ def _fig_gap(result: DiagnosisResult, path: Path) -> str:
             ax.axhline(result.floor_gap, color="0.3", ls="--", lw=1.0,
                        label=f"floor {result.floor_gap:.3f} (final model, load mass "
                              f"{FLOOR_MASS_CHANGE:g} off)")
+        if math.isfinite(result.explained_limit) and result.explained_by == "gap":
+            ax.axhline(result.explained_limit, color="tab:green", ls=":", lw=1.2,
+                       label=f"explained up to {result.explained_limit:.3f} (floor + margin)")
+        if math.isfinite(result.floor_gap) or math.isfinite(result.explained_limit):
             ax.legend(loc="upper right", fontsize=8)
         for i, v in enumerate(values):
             text = _num(v, 3)
@@ -394,7 +398,7 @@ def _fig_gap(result: DiagnosisResult, path: Path) -> str:
         ax.set_xticks(x, labels, rotation=15 if len(values) > 3 else 0)
         ax.set_ylabel("held-out gap [-]")
         ax.set_ylim(0.0, 1.25 * max(max(heights), 1e-3))
-        ax.set_title("held-out gap effect by effect\n(normalised RMS residual beyond the noise)",
+        ax.set_title("held-out gap step by step\n(normalised RMS residual beyond the noise)",
                      fontsize=10)
         ax.grid(axis="y", alpha=0.3)
         fig.tight_layout()
@@ -403,7 +407,8 @@ def _fig_gap(result: DiagnosisResult, path: Path) -> str:
         plt.close(fig)
     return ("Held-out gap of the baseline and after each step (blue: an added effect, "
             "orange: a recalibrated one; change relative to the bar before); dashed: the floor, how far the final model's held-out pins move "
-            f"when the load mass changes by a factor 1 +- {FLOOR_MASS_CHANGE:g}.")
+            f"when the load mass changes by a factor 1 +- {FLOOR_MASS_CHANGE:g}; dotted: the "
+            "verdict's limit, up to which the final gap counts as explained.")
 
 
 def _trace_window(result: DiagnosisResult) -> tuple[float, float]:
