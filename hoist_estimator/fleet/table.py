@@ -31,8 +31,9 @@ COLUMNS = {
     "calibrate": ("hook_load_t", "suspended_weight_t", "operations", "mu_kin", "mu_stat",
                   "mu_kin_sigma", "rms_step_misfit_percent", "cf_lowering_1", "cf_hoisting_1",
                   "cf_lowering_2", "cf_hoisting_2"),
-    "diagnose": ("identified", "gap_before", "gap_after", "floor_gap", "spectral_gap_before",
-                 "spectral_gap_after", "stop_reason", "model_runs", "elapsed_s"),
+    "diagnose": ("identified", "recalibrated", "explained", "gap_before", "gap_after",
+                 "floor_gap", "spectral_gap_before", "spectral_gap_after", "stop_reason",
+                 "model_runs", "elapsed_s"),
 }
 
 
@@ -93,8 +94,11 @@ def _calibrate_rows(s: dict, params: dict) -> list[dict]:
 
 
 def _diagnose_rows(s: dict, params: dict) -> list[dict]:
-    return [{"crane": "", "identified": ";".join(s.get("identified", [])) or "none",
-             **{k: s.get(k) for k in COLUMNS["diagnose"] if k != "identified"}}]
+    recal = [r.get("name", "") if isinstance(r, dict) else str(r)
+             for r in s.get("recalibrated", []) or []]
+    return [{**{k: s.get(k) for k in COLUMNS["diagnose"]}, "crane": "",
+             "identified": ";".join(s.get("identified", [])) or "none",
+             "recalibrated": ";".join(recal) or ("none" if "recalibrated" in s else None)}]
 
 
 _ROWS = {"replay": _replay_rows, "calibrate": _calibrate_rows, "diagnose": _diagnose_rows}
