@@ -13,7 +13,7 @@ The gate tests each reading against what the physics allows before the filter se
   filter is still catching up with), plus, while the winches move, what they can do to the
   load in the time since the last accepted reading (``operating_rate_per_s``);
 * **pair**: while the winches stand still, the two pins' implied levels agree to
-  ``pair_tolerance`` or ``gate_sigma`` sigmas, whichever is wider (the model carries their
+  ``pair_tolerance`` or ``gate_sigma`` sigmas of their difference, whichever is wider (the model carries their
   friction ratio; in waves their sheaves slip at different moments too, as the dynamic
   uncertainty in the sigma says); the one further from ``f`` is
   the odd one out (while they move, the pins' sheaves slip at different moments, up to a
@@ -58,7 +58,8 @@ class PlausibilitySettings:
         state to the other out of step with the real ones: up to a few percent).
     pair_tolerance : float
         Relative difference of the two pins' implied levels that always passes [-]; in waves
-        the limit is ``gate_sigma`` times the reading's sigma where that is wider (a crane
+        the limit is ``gate_sigma`` times the sigma of two readings' difference (the
+        reading's times sqrt 2) where that is wider (a crane
         whose static friction is far from the config's ratio to the kinetic has pins 2.0-2.2 %
         apart at wave peaks, a light load in Hs 2 m: a fixed 2 % held them out).
     operating_rate_per_s : float
@@ -176,7 +177,8 @@ class PinGate:
         others = [] if operating or persistent else [
             p.last_implied for sid, p in self._pins.items()
             if sid != sensor_id and math.isfinite(p.last_implied) and p.bad_since is None]
-        pair_limit = max(self.s.pair_tolerance, self.s.gate_sigma * sigma_rel)
+        # the difference of two readings: both carry the noise and the model's dynamic error
+        pair_limit = max(self.s.pair_tolerance, self.s.gate_sigma * sigma_rel * math.sqrt(2.0))
         for other in others:
             pair = implied_N / other - 1.0
             if abs(pair) > pair_limit and abs(dev) > abs(other / level_N - 1.0):
