@@ -45,7 +45,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from hoist_estimator.io.config import EFFECT_NAMES, Config, replace_effects
+from hoist_estimator.io.config import EFFECT_NAMES, Config
 
 __all__ = ["Param", "Candidate", "CATALOGUE", "candidate", "with_effect", "draw_hidden"]
 
@@ -95,7 +95,12 @@ class Candidate:
         enabled = list(cfg.effects.enabled)
         if self.name not in enabled:
             enabled.append(self.name)
-        return self.setter(replace_effects(cfg, enabled), values)
+            # the effect's name is the catalogue's (valid); the rest of ``cfg`` is not
+            # validated again: a recalibrated friction may lie beyond the config file's
+            # bounds (mu_stat above 1 at x2 the thesis friction) and still run
+            cfg = dataclasses.replace(cfg, effects=dataclasses.replace(
+                cfg.effects, enabled=tuple(enabled)))
+        return self.setter(cfg, values)
 
     def nominal(self) -> dict[str, float]:
         """The starting values."""

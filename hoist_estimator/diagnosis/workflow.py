@@ -129,9 +129,10 @@ class DiagnoseSettings:
     max_effects : int
         Most effects added.
     jobs : int
-        Worker processes for the fits of one round and the floor's two runs (forked; 1: all
-        in this process, as inside a worker process of a study). The result does not depend
-        on it.
+        Worker processes for the fits of one round, the grid points of a one-parameter fit,
+        the probes that re-run the model and the floor's two runs (forked; 1: all in this
+        process, as inside a worker process of a study), for bags of at least
+        ``PARALLEL_MIN_S``. The result does not depend on it.
     fit_window_s : float
         Length of the fit part used by the fits and the probes that re-run the model [s]
         (bounds the cost of a long bag; the closed-form fits and the probes of the sensor
@@ -369,22 +370,45 @@ _ZOOMS = ((-2 / 3, -1 / 3, 1 / 3, 2 / 3), (-2 / 3, -1 / 3, 1 / 3, 2 / 3), (-1 / 
 
 
 def _fit_rerun(cand: Candidate, cfg: Config, runner: _Runner, t_fit: tuple[float, float],
-               max_evals: int) -> tuple[dict[str, float], int]:
-    """Fit a candidate that re-runs the model: minimise the fit window's SSE."""
+               max_evals: int, jobs: int = 1) -> tuple[dict[str, float], int]:
+    """Fit a candidate that re-runs the model: minimise the fit window's SSE (the points of
+    each grid of a one-parameter fit in ``jobs`` worker processes; the same result)."""
     params = cand.params
     runs0 = runner.runs
     cache: dict[tuple, float] = {}
 
+    def _key(u) -> tuple:
+        return tuple(round(float(x), 4) for x in np.atleast_1d(u))
+
+    def sse_at(key: tuple) -> float:
+        vals = {p.name: _from_unit(p, x) for p, x in zip(params, key)}
+        try:
+            pred = runner.predict(cand.apply(cfg, vals), t_end_s=t_fit[1])
+            return _sse(pred.segment(t_fit[0], t_fit[1]))
+        except Exception:  # a parameter set the model cannot run is simply bad
+            return math.inf
+
     def sse_of(u: np.ndarray) -> float:
-        key = tuple(round(float(x), 4) for x in np.atleast_1d(u))
+        key = _key(u)
         if key not in cache:
-            vals = {p.name: _from_unit(p, x) for p, x in zip(params, key)}
-            try:
-                pred = runner.predict(cand.apply(cfg, vals), t_end_s=t_fit[1])
-                cache[key] = _sse(pred.segment(t_fit[0], t_fit[1]))
-            except Exception:  # a parameter set the model cannot run is simply bad
-                cache[key] = math.inf
+            cache[key] = sse_at(key)
         return cache[key]
+
+    def sse_many(us, budget: bool = False) -> None:
+        """Evaluate the points ``us`` not yet evaluated, in order; with ``budget`` only
+        while the evaluated points stay below ``max_evals`` (as one at a time would)."""
+        new: list[tuple] = []
+        for u in us:
+            key = _key(u)
+            if key in cache or key in new:
+                continue
+            if budget and len(cache) + len(new) >= max_evals:
+                break
+            new.append(key)
+        values, in_children = _map(sse_at, new, jobs)
+        if in_children:
+            runner.runs += len(new)
+        cache.update(zip(new, values))
 
     if len(params) == 1:
         # a coarse grid first, then grids zooming in on the best point so far (the
@@ -394,18 +418,14 @@ def _fit_rerun(cand: Candidate, cfg: Config, runner: _Runner, t_fit: tuple[float
         # was 0.060 against 0.028 at the truth)
         step = 0.15
         grid = np.linspace(0.05, 0.95, 7)
-        for u in grid:
-            sse_of(np.array([u]))
-        for u in getattr(cand, "seeds", ()):  # a recalibration's identified start
-            sse_of(np.array([u]))
+        # (the identified start of a recalibration after the grid)
+        sse_many(list(grid) + list(getattr(cand, "seeds", ())))
         for offsets in _ZOOMS:
             if len(cache) >= max_evals:
                 break
             u_best = min(cache, key=cache.get)[0]
-            for o in offsets:
-                u = u_best + o * step
-                if 0.0 <= u <= 1.0 and len(cache) < max_evals:
-                    sse_of(np.array([u]))
+            sse_many([u_best + o * step for o in offsets if 0.0 <= u_best + o * step <= 1.0],
+                     budget=True)
             step /= 3.0
         best = np.array([min(cache, key=cache.get)[0]])
     else:
@@ -481,7 +501,7 @@ def _fit_one(cand: Candidate, cfg: Config, pred: PinPrediction, runner: _Runner,
                                     t_fit)
     if not cand.rerun:
         return _fit_sensor_dynamics(cand, cfg, pred, t_fit)
-    return _fit_rerun(cand, cfg, runner, t_fit_rerun, settings.max_evals)[0]
+    return _fit_rerun(cand, cfg, runner, t_fit_rerun, settings.max_evals, settings.jobs)[0]
 
 
 _MAPPED: tuple[Callable, list] | None = None
@@ -511,7 +531,9 @@ def _map(fn: Callable, items: list, jobs: int) -> tuple[list, bool]:
 
 
 def _without(cfg: Config, name: str) -> Config:
-    return replace_effects(cfg, [e for e in cfg.effects.enabled if e != name])
+    # (not validated again: see Candidate.apply)
+    return dataclasses.replace(cfg, effects=dataclasses.replace(
+        cfg.effects, enabled=tuple(e for e in cfg.effects.enabled if e != name)))
 
 
 def _predict_like(runner: _Runner, cfg: Config, pred: PinPrediction, cand: Candidate
@@ -684,6 +706,8 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
     t_fit = (span[0], split)
     t_fit_rerun = (span[0], min(split, span[0] + settings.fit_window_s))
     held = lambda p: p.segment(split, None)  # noqa: E731
+    if span[1] - span[0] < PARALLEL_MIN_S and settings.jobs > 1:
+        settings = dataclasses.replace(settings, jobs=1)
     g0 = gap(cfg, held(base_full))
     load_span = load_range(base_full)
     say(f"baseline {list(cfg.effects.enabled) or 'none'}: held-out gap {g0.gap:.3f} "
@@ -949,6 +973,12 @@ def remaining_regions(cfg: Config, held: PinPrediction, limit: float,
                                 "excess_rms_N": _r(math.sqrt(max(ms - var, 0.0)))})
     windows.sort(key=lambda w: -(w["gap"] or 0.0))
     return out + windows[:most]
+
+
+#: Shortest bag [s] whose diagnosis uses ``DiagnoseSettings.jobs`` worker processes: below,
+#: the forks and the predictions sent back cost more than they save (a 240 s bag: 35 s with
+#: two workers against 25 s in one process, on the 2-core VM with two other busy processes).
+PARALLEL_MIN_S = 900.0
 
 
 #: Relative change of the load mass for :func:`floor_gap` [-]: 600 kg on 6000 t, far below what

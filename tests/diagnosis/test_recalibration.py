@@ -134,6 +134,13 @@ def test_groups_follow_the_baseline_and_the_parameters_file():
     f = groups["sheave_friction"].apply(cfg, {"friction_scale": 2.0}).effects.sheave_friction
     assert (f.mu_kin, f.mu_stat) == pytest.approx((2 * CFG.effects.sheave_friction.mu_kin,
                                                    2 * CFG.effects.sheave_friction.mu_stat))
+    # a friction recalibrated beyond the config file's bound (mu_stat > 1) still takes more
+    # effects (the catalogue does not validate the config again)
+    from hoist_estimator.diagnosis.catalogue import with_effect
+
+    high = groups["sheave_friction"].apply(cfg, {"friction_scale": 2.5})
+    assert high.effects.sheave_friction.mu_stat > 1.0
+    assert "block_rotation" in with_effect(high, "block_rotation").effects.enabled
     params = parameters_file(cfg, ["ps", "sb"])
     assert set(params.friction) == {"ps", "sb"}
     assert params.friction["ps"].mu_kin == CFG.effects.sheave_friction.mu_kin
