@@ -113,10 +113,18 @@ def test_gate_alone_level_pair_and_stuck():
     v = g.check(0.1, 1, 8e6, 4.0 * f, f, 0.003, False)
     assert not v.accept and "static load" in v.reason
     assert g.check(0.2, 1, 2.001e6, 0.995 * f, f, 0.003, False).accept
-    # while idle the pins' implied levels agree to 2 %; the one further from the level is
-    # the odd one out
-    v = g.check(0.3, 2, 2.03e6, 1.018 * f, f, 0.003, False)
+    # while idle the pins' implied levels agree to 2 % (calm: 6 sigma of their difference,
+    # 6 sqrt(2) 0.002 = 1.7 %, is narrower); the one further from the level is the odd one out
+    v = g.check(0.3, 2, 2.03e6, 1.018 * f, f, 0.002, False)
     assert not v.accept and "other pin" in v.reason      # 2.3 % from pin 1
+    assert v.limit == pytest.approx(0.02)
+    # in waves the limit is 6 sigma of the difference: 6 sqrt(2) 0.003 = 2.55 %
+    g3 = PinGate(2)
+    assert g3.check(0.0, 1, 2e6, 0.99 * f, f, 0.003, False).accept
+    assert g3.check(0.1, 2, 2.03e6, 1.013 * f, f, 0.003, False).accept     # 2.3 % apart
+    v = g3.check(0.2, 2, 2.03e6, 1.017 * f, f, 0.003, False)               # 2.7 % apart
+    assert not v.accept and "other pin" in v.reason
+    assert v.limit == pytest.approx(6 * 2 ** 0.5 * 0.003)
     # while the winches move there is no pair test, and the level may be 5 % off
     assert g.check(0.5, 2, 2.08e6, 1.04 * f, f, 0.003, True).accept
     g2 = PinGate(2)
