@@ -121,7 +121,13 @@ def test_kill_9_and_restart_resume_from_the_state_file(bag, scripts_env, tmp_pat
     node2.proc.send_signal(signal.SIGINT)
     node2.proc.wait(60)
     rec_proc.send_signal(signal.SIGINT)
-    rest, _ = rec_proc.communicate(timeout=30)
+    try:
+        rest, _ = rec_proc.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        # the recorder writes and flushes each line as it comes; on a loaded machine its DDS
+        # shutdown can outlast the timeout, which loses nothing it has written
+        rec_proc.kill()
+        rest, _ = rec_proc.communicate()
     lines += [json.loads(x) for x in rest.splitlines() if x.strip()]
     est = [x for x in lines if x["kind"] == "est"]
     after = [x for x in est if x["wall"] > killed_wall]
