@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hoist_estimator.diagnosis.cases import draw_case, simulate_case
-from hoist_estimator.diagnosis.workflow import diagnose, starts_at_rest
+from hoist_estimator.diagnosis.workflow import DiagnoseSettings, diagnose, starts_at_rest
 from hoist_estimator.io.config import load_config
 from hoist_estimator.io.bags import BagWriter, read_messages
 from hoist_estimator.io.recording_bag import read_recording, write_recording
@@ -65,9 +65,14 @@ def _run(args):
             _rewrite_with_arrival_jitter(path, path + "_jitter", np.random.default_rng(seed))
             path += "_jitter"
         rec = read_recording(path, start_s=120.0 if variant == "cut" else None)
-    res = diagnose(base, rec)
+    # the storage, jitter and cut variants test the way into the bag, not the search: they
+    # skip the recalibration of the baseline's own effects (their reference recalibrates
+    # nothing, which test_result_does_not_depend_on_storage_or_arrival_jitter checks)
+    settings = DiagnoseSettings(recalibrate=variant is None or variant == "quay")
+    res = diagnose(base, rec, settings=settings)
     first = res.rounds[0] if res.rounds else []
     return label, {"identified": res.identified, "gap_before": res.gap_before,
+                   "recalibrated": [s.name for s in res.recalibrated],
                    "gap_after": res.gap_after, "describe": case.describe(),
                    "fired": [c.name for c in first if c.fired], "stop": res.stop_reason,
                    "elapsed_s": res.elapsed_s, "at_rest": starts_at_rest(rec),
@@ -134,6 +139,7 @@ def test_two_hidden_effects_are_both_named(results):
 
 def test_result_does_not_depend_on_storage_or_arrival_jitter(results):
     ref = results["block"]
+    assert ref["recalibrated"] == [], ref
     for label in ("sqlite", "jitter"):
         r = results[label]
         assert r["identified"] == ref["identified"], (label, r)
