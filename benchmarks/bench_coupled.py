@@ -1,4 +1,4 @@
-"""Benchmark of the coupled lift (issue #4, show 8): real-time factor on one core.
+"""Benchmark of the coupled lift: real-time factor on one core.
 
 Measured in one run, on one core (``os.sched_setaffinity``; numba kernels are single-threaded),
 CPU time (``time.process_time``) of the numba batch loop after a warm-up (compilation excluded),

@@ -1,4 +1,4 @@
-"""Benchmark of the live estimator (issue #5, point 5): per-input latency and offline replay.
+"""Benchmark of the live estimator: per-input latency and offline replay.
 
 1. Per-input latency of the node's work (``Estimator.push`` + ``process`` for each message,
    the code the rclpy callbacks run) for two cranes at 10 Hz MRU, 10 Hz pins (2 per crane) and

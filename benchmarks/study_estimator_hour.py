@@ -1,4 +1,4 @@
-"""Study (issue #5, point 1-2): one free-hanging hour of a dual lift in Hs 2 m, with hoists and
+"""Study: one free-hanging hour of a dual lift in Hs 2 m, with hoists and
 lowers, friction in the truth; the estimator (coupled plant) against the PLC-style reading.
 
 Reports per crane: RMS error of the hook-load estimate and of the PLC reading against the true

@@ -1,4 +1,4 @@
-"""Study (issue #6, point 1): how far can any model shrink a case's held-out gap? The oracle.
+"""Study: how far can any model shrink a case's held-out gap? The oracle.
 
 For each case of the diagnosis study (the same draws: :func:`~hoist_estimator.diagnosis.cases.
 draw_case` with one hidden effect, the same seeds), the held-out gap (the definition of

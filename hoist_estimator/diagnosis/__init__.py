@@ -1,4 +1,4 @@
-"""Missing-effect diagnosis (issue #6): where the model and a bag's measurements disagree.
+"""Missing-effect diagnosis: where the model and a bag's measurements disagree.
 
 ``prediction`` runs the model on a bag's measured inputs and predicts its pin readings;
 ``residual_tests`` localises the disagreement (whiteness, input correlation, frequency bands,

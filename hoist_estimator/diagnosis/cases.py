@@ -24,7 +24,7 @@ the hoist wires (0.87 s at 6000 t, ``hoist-estimator modes``) lies far above the
 so the hook load follows the vessel quasi-statically and hardly depends on the rope's
 stiffness: the effect changed the pins of free-hanging bags by 2 % of their noise at 6000 t,
 and at 1500-2500 t (0.1-0.15 % strain, EA 15-35 % below the plateau) it was named in 4 of 10
-cases (session-2 study). When the winches lift a landed load off, the hook load follows the
+cases (an earlier study). When the winches lift a landed load off, the hook load follows the
 payout through the rope's stiffness from the landed tension up to the weight, across the
 whole strain range where EA(eps) differs from the linear rope: that is where an engineer
 would look for it. The quay does not move with the waves; a crane vessel lifts off a fixed

@@ -1,4 +1,4 @@
-"""Predicted load-pin readings: the model run on a bag's measured inputs (issue #6).
+"""Predicted load-pin readings: the model run on a bag's measured inputs.
 
 The diagnosis compares what the pins measured with what the model says they should have
 measured. :func:`predict_pins` gives the model exactly what a vessel records and nothing

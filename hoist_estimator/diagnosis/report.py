@@ -1,4 +1,4 @@
-"""The diagnosis report: a Markdown page with PNG figures, for an engineer (issue #6).
+"""The diagnosis report: a Markdown page with PNG figures, for an engineer.
 
 :func:`write_report` turns a :class:`~hoist_estimator.diagnosis.workflow.DiagnosisResult`
 into a folder::

@@ -17,7 +17,7 @@
    by at least ``min_load_range`` of the largest reading (:func:`load_range`: a lift-off or a
    set-down, where the rope's strain sweeps its range): while the load hangs free the heave
    mode is far above the waves, the stiffness hardly reaches the pins, and its footprint is
-   the chaotic part of the stick-slip (in the session-2 studies of free-hanging bags it was
+   the chaotic part of the stick-slip (in earlier studies of free-hanging bags it was
    added after the right effect 3 times in 60 cases and fitted only that floor).
 3. Every candidate that fired is fitted on the fit part (one parameter: a 7-point grid and
    three zooming grids around the best point, 17 model runs; Nelder-Mead for two parameters;
@@ -34,7 +34,7 @@
    parameters stay in the model. Repeat from 2 until nothing fires, nothing helps enough,
    ``max_effects`` were added, or the held-out residual is white and uncorrelated with the
    inputs. The held-out residual's Ljung-Box Q before and after is reported as evidence; it
-   is no criterion (session 2 required Q to grow by at most 10 %, against a stiffness added
+   is no criterion (an earlier rule required Q to grow by at most 10 %, against a stiffness added
    after a pin calibration in a free-hanging bag; the load-range gate of step 2 now keeps
    that out, and the Q rule blocked a right ``sensor_dynamics`` after ``sheave_friction``
    whose remaining residual, the stick-slip floor, is coloured: 0.378 -> 0.268).

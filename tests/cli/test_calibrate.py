@@ -1,4 +1,4 @@
-"""`calibrate` on a bag made from the reeving model with known friction (issue #3, show 6).
+"""`calibrate` on a bag made from the reeving model with known friction.
 
 The bag holds what a vessel records (noisy pins at 10 Hz, crane state); the truth's
 noise-free measuring-sheave wire forces give the reference correction factors.

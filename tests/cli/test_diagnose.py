@@ -1,4 +1,4 @@
-"""``hoist-estimator diagnose`` (issue #6): the subcommand run as a real process on real bags.
+"""``hoist-estimator diagnose``: the subcommand run as a real process on real bags.
 
 Bags are simulated with a hidden effect the baseline lacks (:mod:`hoist_estimator.diagnosis.
 cases`) and written with ``write_recording``; the CLI reads only their sensor topics. Checked:

@@ -1,4 +1,4 @@
-"""``hoist-estimator simulate`` (issue #4, show 7): the bags read back with rosbags and mcap with
+"""``hoist-estimator simulate``: the bags read back with rosbags and mcap with
 the topics, fields and rates of DESIGN.md, the same seed gives identical messages, block rotation
 makes the two pins of a crane anti-correlated, a full lift shows its phases, bad input exits 1
 with one line and writes nothing."""

@@ -1,4 +1,4 @@
-"""The gap and the spectral gap of a prediction against analytic cases (issue #6).
+"""The gap and the spectral gap of a prediction against analytic cases.
 
 Readings built from a known random process (a lightly damped 0.1 Hz response to white noise,
 the wave band's shape) plus the pins' white noise: a model that is the truth gives gap ~0 and

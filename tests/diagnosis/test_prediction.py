@@ -1,4 +1,4 @@
-"""The model run on a bag's measured inputs predicts its pin readings (issue #6).
+"""The model run on a bag's measured inputs predicts its pin readings.
 
 Physics checks: with the truth's effects in the prediction the residual is the pin noise; a
 missing ``sensor_dynamics`` leaves the first-order low-pass and delay in the residual with

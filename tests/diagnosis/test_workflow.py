@@ -1,4 +1,4 @@
-"""The missing-effect workflow on simulated bags with hidden effects (issue #6, points 1-4).
+"""The missing-effect workflow on simulated bags with hidden effects.
 
 Cases are drawn at random from the documented ranges (:mod:`hoist_estimator.diagnosis.cases`)
 with fixed seeds; the diagnoses run two at a time (module fixture). A larger batch, with the

@@ -1,4 +1,4 @@
-"""The estimator on simulated crane operations with friction in the truth (issue #5).
+"""The estimator on simulated crane operations with friction in the truth.
 
 Bags are made by the reeving model (the truth) with noisy 10 Hz pins; the estimator sees only
 what a vessel records. The truth's static load is the reference.

@@ -107,7 +107,7 @@ def test_default_config_loads_with_expected_values(default_cfg: Config) -> None:
     assert cfg.effects.nonlinear_wire_stiffness.ea_poly_N == (1.2e8, 3.2e10, -3.2e12)
     assert cfg.effects.boom_flexibility.boom_wire_parts == 24
     assert cfg.alarms.daf_design == 1.10
-    # lift geometry and dynamics of the coupled model (issue #4)
+    # lift geometry and dynamics of the coupled model
     assert cfg.vessel.radii_of_gyration_m == (30.0, 60.0, 62.0)
     ps, sb = cfg.cranes["ps"], cfg.cranes["sb"]
     assert ps.boom.hinge_m == (-80.0, 30.0, 30.0) and sb.boom.hinge_m == (-80.0, -30.0, 30.0)
@@ -304,7 +304,7 @@ BAD_CASES = [
     ("boom_parts", "effects.boom_flexibility.boom_wire_parts", 0, None, "must be > 0"),
     ("time_constant", "effects.sensor_dynamics.time_constant_s", -0.5, None, "must be >= 0"),
     ("latch_time", "alarms.latch_time_s", -1.0, None, "must be >= 0"),
-    # lift geometry and dynamics (issue #4): one or more bad values per new section
+    # lift geometry and dynamics: one or more bad values per new section
     ("vessel_mass", "vessel.mass_kg", 0.0, None, "must be > 0"),
     ("vessel_gyration", "vessel.radii_of_gyration_m[1]", -60.0, None, "must be > 0"),
     ("vessel_gyration_len", "vessel.radii_of_gyration_m", [30.0, 60.0], None, "3 values"),

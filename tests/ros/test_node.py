@@ -1,5 +1,5 @@
 """The live node in its own process, fed by the live bag player in another, observed by rclpy
-subscribers in a third (real DDS, real bags; issue #5 points 3 and 4)."""
+subscribers in a third (real DDS, real bags)."""
 from __future__ import annotations
 
 import json

@@ -1,4 +1,4 @@
-"""Lift scenarios on the coupled model (issue #4): sea state -> vessel motion, the phases of a
+"""Lift scenarios on the coupled model: sea state -> vessel motion, the phases of a
 full lift, crane operations, sensor streams and truth, determinism."""
 from __future__ import annotations
 
