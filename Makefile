@@ -4,7 +4,7 @@
 #                and warm numba's cache of the model's kernels (make model-cache)
 #   make test    run the whole test suite (sets up first if needed)
 #   make browser Debian's chromium for the browser tests of `view` (make test runs it)
-#   make demo    the live node fed by the bundled sample bag (delivered with issue #5)
+#   make demo    the live node fed by the bundled sample bag
 #   make bench   run the benchmarks (long; not part of the tests)
 #   make clean   remove build outputs (keeps .venv);  make distclean  also removes .venv
 #
