@@ -19,8 +19,10 @@ error and a load change look the same. What separates them is physics and size:
   phase the load does not change across a hoist or lower), so f returns to its value before
   the operation and the change goes into the b_i (w_i unchanged); larger, it is a real load
   change and stays in f;
-* while idle, f moves slowly (``q_rel``) unless the innovations say the load moves
-  (``inflate_sigma`` for ``inflate_after_s`` switches to ``q_fast``). While every sheave
+* while idle, before the first operation f moves slowly (``q_rel``); after it, f is held
+  and the pins' drift goes into the b_i (``hold_f_idle``), unless the innovations say the
+  load moves (``inflate_sigma`` for ``inflate_after_s`` switches to ``q_fast``) or the b_i
+  change together beyond ``b_common_limit`` (a load change). While every sheave
   sticks a slowly growing load barely reaches a dead-end pin at all (only the falls
   stretch); that is a limit of the sensors, not of the filter.
 """
@@ -77,6 +79,16 @@ class LevelFilterSettings:
         Once a load change has been detected, further common changes beyond
         ``b_common_track`` [-] follow it into the load for ``b_common_track_s`` [s] (the rest
         of a ramp).
+    hold_f_idle : bool
+        After the first attributed operation, hold f while idle and steady: the pins' drift
+        then goes into the b_i alone. While every pin reads ``c_i b_i f`` the common part of
+        the b_i and f cannot be told apart, and the drift of the crane's friction state under
+        the waves against the model's is friction, not load; shared with f it made f walk
+        one way (+0.35 % in 30 min where the crane's friction was 0.44 x the config's,
+        +0.12 %/h over a simulated day). f still moves while the winches move, when the
+        innovations say the load moves (``inflate_sigma``), through the common-change test
+        (``b_common_limit``) and before the first operation (the neutral level, where the
+        model and the crane agree).
     """
 
     q_rel_per_sqrt_s: float = 0.00002
