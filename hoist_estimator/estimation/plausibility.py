@@ -13,9 +13,9 @@ The gate tests each reading against what the physics allows before the filter se
   filter is still catching up with), plus, while the winches move, what they can do to the
   load in the time since the last accepted reading (``operating_rate_per_s``);
 * **pair**: while the winches stand still, the two pins' implied levels agree to
-  ``pair_tolerance`` or ``gate_sigma`` sigmas of their difference, whichever is wider (the model carries their
-  friction ratio; in waves their sheaves slip at different moments too, as the dynamic
-  uncertainty in the sigma says); the one further from ``f`` is
+  ``pair_tolerance`` or ``gate_sigma`` sigmas of their difference, whichever is wider (the
+  model carries their friction ratio; in waves their sheaves slip at different moments too,
+  as the dynamic uncertainty in the sigma says); the one further from ``f`` is
   the odd one out (while they move, the pins' sheaves slip at different moments, up to a
   whole friction step apart, and only the level test applies);
 * **stuck**: a reading bit-identical to the last ``stuck_samples`` of its pin is a frozen
@@ -59,9 +59,9 @@ class PlausibilitySettings:
     pair_tolerance : float
         Relative difference of the two pins' implied levels that always passes [-]; in waves
         the limit is ``gate_sigma`` times the sigma of two readings' difference (the
-        reading's times sqrt 2) where that is wider (a crane
-        whose static friction is far from the config's ratio to the kinetic has pins 2.0-2.2 %
-        apart at wave peaks, a light load in Hs 2 m: a fixed 2 % held them out).
+        reading's times sqrt 2) where that is wider (a crane whose static friction is far
+        from the config's ratio to the kinetic has pins 2.0-2.2 % apart at wave peaks, a
+        light load in Hs 2 m: a fixed 2 % held them out).
     operating_rate_per_s : float
         Relative change of the load per second the winches can make while they move [1/s]
         (a lift-off transfers the load in tens of seconds; 0.2/s is five times that).
