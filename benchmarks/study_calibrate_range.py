@@ -49,6 +49,7 @@ def _rms_percent(res, rec, crane: str) -> float:
 
 
 def run_case(case: dict) -> dict:
+    from hoist_estimator.diagnosis.catalogue import set_effect_params
     from hoist_estimator.estimation.friction_fit import calibrate_crane, calibration_parameters
     from hoist_estimator.estimation.replay import replay
     from hoist_estimator.io.config import load_config
@@ -74,8 +75,7 @@ def run_case(case: dict) -> dict:
     cals = [calibrate_crane(cfg, fit_rec.without_truth(), c) for c in fit_rec.cranes
             if c in cfg.cranes]
     params = calibration_parameters(cals)
-    matched_cfg = dataclasses.replace(cfg, effects=dataclasses.replace(
-        cfg.effects, sheave_friction=dataclasses.replace(f, mu_kin=mk, mu_stat=ms)))
+    matched_cfg = set_effect_params(cfg, "sheave_friction", mu_kin=mk, mu_stat=ms)
     scratch = replay(cfg, test_rec.without_truth())
     from_file = replay(cfg, test_rec.without_truth(), learned=params)
     matched = replay(matched_cfg, test_rec.without_truth())

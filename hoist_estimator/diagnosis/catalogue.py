@@ -47,7 +47,8 @@ import numpy as np
 
 from hoist_estimator.io.config import EFFECT_NAMES, Config
 
-__all__ = ["Param", "Candidate", "CATALOGUE", "candidate", "with_effect", "draw_hidden"]
+__all__ = ["Param", "Candidate", "CATALOGUE", "candidate", "with_effect", "set_effect_params",
+           "draw_hidden"]
 
 
 @dataclass(frozen=True)
@@ -107,14 +108,16 @@ class Candidate:
         return {p.name: p.start for p in self.params}
 
 
-def _eff(cfg: Config, name: str, **changes) -> Config:
+def set_effect_params(cfg: Config, name: str, **changes) -> Config:
+    """``cfg`` with the fields ``changes`` of effect ``name``'s section replaced (the effect's
+    enabling untouched)."""
     sub = dataclasses.replace(getattr(cfg.effects, name), **changes)
     return dataclasses.replace(cfg, effects=dataclasses.replace(cfg.effects, **{name: sub}))
 
 
 def _friction(cfg, v):
     mu = float(v["mu_kin"])
-    return _eff(cfg, "sheave_friction", mu_kin=mu, mu_stat=2.0 * mu)
+    return set_effect_params(cfg, "sheave_friction", mu_kin=mu, mu_stat=2.0 * mu)
 
 
 _EA_PLATEAU_N, _EPS_PLATEAU = 2.0e8, 0.005
@@ -123,31 +126,32 @@ _EA_PLATEAU_N, _EPS_PLATEAU = 2.0e8, 0.005
 def _stiffness(cfg, v):
     ea0 = float(v["ea0_N"])
     d = _EA_PLATEAU_N - ea0
-    return _eff(cfg, "nonlinear_wire_stiffness",
-                ea_poly_N=(ea0, 2.0 * d / _EPS_PLATEAU, -d / _EPS_PLATEAU ** 2))
+    return set_effect_params(cfg, "nonlinear_wire_stiffness",
+                             ea_poly_N=(ea0, 2.0 * d / _EPS_PLATEAU, -d / _EPS_PLATEAU ** 2))
 
 
 def _block(cfg, v):
-    return _eff(cfg, "block_rotation", pin_lever_arm_m=float(v["pin_lever_arm_m"]),
-                block_inertia_kg_m2=float(v["block_inertia_kg_m2"]))
+    return set_effect_params(cfg, "block_rotation", pin_lever_arm_m=float(v["pin_lever_arm_m"]),
+                             block_inertia_kg_m2=float(v["block_inertia_kg_m2"]))
 
 
 def _sensor(cfg, v):
-    return _eff(cfg, "sensor_dynamics", time_constant_s=float(v["time_constant_s"]),
-                latency_s=float(v["latency_s"]))
+    return set_effect_params(cfg, "sensor_dynamics", time_constant_s=float(v["time_constant_s"]),
+                             latency_s=float(v["latency_s"]))
 
 
 def _calibration(cfg, v):
-    return _eff(cfg, "pin_calibration", sensor_id=int(v.get("sensor_id", 1)),
-                scale=float(v["scale"]), offset_N=float(v["offset_N"]))
+    return set_effect_params(cfg, "pin_calibration", sensor_id=int(v.get("sensor_id", 1)),
+                             scale=float(v["scale"]), offset_N=float(v["offset_N"]))
 
 
 def _damping(cfg, v):
-    return _eff(cfg, "wire_damping", log_decrement_factor=float(v["log_decrement_factor"]))
+    return set_effect_params(cfg, "wire_damping",
+                             log_decrement_factor=float(v["log_decrement_factor"]))
 
 
 def _boom(cfg, v):
-    return _eff(cfg, "boom_flexibility", boom_wire_ea_N=float(v["boom_wire_ea_N"]))
+    return set_effect_params(cfg, "boom_flexibility", boom_wire_ea_N=float(v["boom_wire_ea_N"]))
 
 
 CATALOGUE: dict[str, Candidate] = {c.name: c for c in (

@@ -58,7 +58,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from hoist_estimator.diagnosis.catalogue import CATALOGUE, Param
+from hoist_estimator.diagnosis.catalogue import CATALOGUE, Param, set_effect_params
 from hoist_estimator.io.config import Config
 from hoist_estimator.simulation.recording import Recording
 
@@ -123,11 +123,6 @@ class Group:
         return {p.name: p.start for p in self.params}
 
 
-def _eff(cfg: Config, name: str, **changes) -> Config:
-    sub = dataclasses.replace(getattr(cfg.effects, name), **changes)
-    return dataclasses.replace(cfg, effects=dataclasses.replace(cfg.effects, **{name: sub}))
-
-
 def _rel(name: str, x0: float, lo: float, hi: float, log: bool = True) -> Param:
     return Param(name, lo * x0, hi * x0, x0, log=log)
 
@@ -138,7 +133,7 @@ def _friction_group(cfg: Config) -> Group:
 
     def setter(c, v):
         k = float(v["friction_scale"])
-        return _eff(c, "sheave_friction", mu_kin=k * mk0, mu_stat=k * ms0)
+        return set_effect_params(c, "sheave_friction", mu_kin=k * mk0, mu_stat=k * ms0)
 
     def physical(c):
         g = c.effects.sheave_friction
