@@ -6,11 +6,17 @@ best of ``--repeats``:
 
 1. ``coupled_dual_friction``: the dual-crane coupled model (default config: 4x20 reevings with
    the thesis friction, 102 sheaves per crane, 2 ms reeving sub-steps, 10 ms coupling steps),
-   free hanging in Hs 2 m / Tp 10 s (gamma 3.3, bow-quartering seas), target >= 500x;
-2. ``coupled_dual_friction_ops``: the same with hoists and lowers every 60 s (sheaves slipping);
-3. baselines: the spring-element model (thesis 6.4, multibody only), the two reevings alone
+   free hanging in Hs 2 m / Tp 10 s (gamma 3.3, bow-quartering seas);
+2. ``coupled_dual_friction_ops``: the same with hoists and lowers every 60 s (sheaves slipping),
+   target >= 1000x;
+3. baselines in the same run: each of those with every reeving sub-step taken in full
+   (``SolverSettings.hold_stuck_circuits`` off: the same results to the last bit, asserted
+   here), the spring-element model (thesis 6.4, multibody only), the two reevings alone
    driven by the same prescribed block motion (the reeving's share of the coupled cost), the
    single-crane coupled model, and the live estimator's per-tick ``advance(0.1 s)``.
+
+The machine's 1-minute load average is recorded before and after (the VM's two cores are
+shared: CPU time on one pinned core still grows when the other core is busy).
 
 Run: ``.venv/bin/python benchmarks/bench_coupled.py [--quick]``; writes
 ``benchmarks/results/coupled.json``.
@@ -59,8 +65,11 @@ def _best(fn, repeats: int) -> tuple[float, object]:
     return best, out
 
 
-def bench_coupled(cfg, presc, payout, repeats, *, cranes=None, spring=False, label=""):
+def bench_coupled(cfg, presc, payout, repeats, *, cranes=None, spring=False, label="",
+                  hold=True):
     cl = coupled_lift(cfg, cranes, spring_element=spring)
+    for r in cl.reevings:
+        r.set_hold_stuck_circuits(hold)
     n_c = cl.n_cranes
     pay = None if payout is None else np.ascontiguousarray(
         np.repeat(payout[:, None, :], n_c, axis=1))
@@ -68,19 +77,27 @@ def bench_coupled(cfg, presc, payout, repeats, *, cranes=None, spring=False, lab
     simulated = (presc.shape[0] - 1) * cl.dt_s
 
     def go():
-        cl.reset()
+        cl.reset()                      # (restores the reevings' parameters too)
+        for r in cl.reevings:
+            r.set_hold_stuck_circuits(hold)
+            r._cnt[:] = 0
         return cl.run(presc, pay, record_every=10, chunk_steps=presc.shape[0])
 
     cpu, run = _best(go, repeats)
     counters = [r.solver_counters for r in cl.reevings]
+    assert spring or all((c["held_steps"] > 0) == hold for c in counters)
     return {"label": label, "cranes": list(cl.crane_names), "spring_element": spring,
+            "hold_stuck_circuits": hold,
             "simulated_s": simulated, "cpu_s": cpu, "real_time_factor": simulated / cpu,
             "us_per_coupling_step": 1e6 * cpu / (presc.shape[0] - 1),
             "mean_stuck_sheaves": run.n_stuck.mean(axis=0).tolist() if not spring else None,
             "reeving_iterations_per_substep": (
                 None if spring else [c["iterations"] / max(c["steps"], 1) for c in counters]),
             "nonconverged_substeps": None if spring else [c["nonconverged_steps"]
-                                                          for c in counters]}, run
+                                                          for c in counters],
+            "held_substep_fraction": (None if spring else
+                                      [c["held_steps"] / max(c["steps"], 1) for c in counters])
+            }, run
 
 
 @njit  # not cached: it compiles the sheave-chain kernels of another module into itself
@@ -167,12 +184,21 @@ def main(argv=None) -> int:
                                    "heading_deg": 150.0},
                      "coupling_time_step_s": dt,
                      "reeving_time_step_s": cfg.dynamics.reeving_time_step_s,
-                     "target_real_time_factor": 500.0}
+                     "target_real_time_factor": {"coupled_dual_friction_ops": 1000.0}}
     cases = {}
-    cases["coupled_dual_friction"], _ = bench_coupled(
-        cfg, presc, None, repeats, label="dual coupled, friction, free hanging")
-    cases["coupled_dual_friction_ops"], _ = bench_coupled(
-        cfg, presc, payout, repeats, label="dual coupled, friction, hoists/lowers every 60 s")
+    speedup = {}
+    for key, pay, label in (("coupled_dual_friction", None, "free hanging"),
+                            ("coupled_dual_friction_ops", payout, "hoists/lowers every 60 s")):
+        cases[key], run = bench_coupled(cfg, presc, pay, repeats,
+                                        label=f"dual coupled, friction, {label}")
+        cases[key + "_full_substeps"], run_full = bench_coupled(
+            cfg, presc, pay, repeats, hold=False,
+            label=f"dual coupled, friction, {label}, every reeving sub-step in full")
+        for f in ("hook_load_N", "hoist_force_N", "pin_force_N", "n_stuck",
+                  "free_displacement"):
+            assert np.array_equal(getattr(run, f), getattr(run_full, f)), (key, f)
+        speedup[key] = (cases[key]["real_time_factor"]
+                        / cases[key + "_full_substeps"]["real_time_factor"])
     cases["coupled_single_friction"], _ = bench_coupled(
         cfg, presc, None, repeats, cranes=["ps"], label="single crane coupled, friction")
     cases["spring_element_dual"], _ = bench_coupled(
@@ -180,14 +206,20 @@ def main(argv=None) -> int:
     cases["reevings_alone_dual"] = bench_reevings_alone(cfg, presc, None, repeats)
     cases["live_ticks_dual"] = bench_ticks(cfg, presc, repeats)
     results["cases"] = cases
-    rtf = cases["coupled_dual_friction"]["real_time_factor"]
-    results["meets_target"] = bool(rtf >= 500.0)
+    results["speedup_vs_full_substeps_same_run"] = speedup
+    results["results_equal_to_full_substeps"] = True        # asserted above, every output
+    rtf = cases["coupled_dual_friction_ops"]["real_time_factor"]
+    results["meets_target"] = bool(rtf >= 1000.0)
+    results["load_average_1min_after"] = os.getloadavg()[0]
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(results, indent=2) + "\n")
     print(f"machine: {results['machine']['cpu_model']} ({results['machine']['cpu_count']} "
-          f"cores, pinned to {core}), load {results['machine']['load_average_1min']}")
+          f"cores, pinned to {core}), load {results['machine']['load_average_1min']:.2f} "
+          f"before, {results['load_average_1min_after']:.2f} after")
     for key, c in cases.items():
-        print(f"  {key:28s} {c['real_time_factor']:8.0f} x real time   {c['label']}")
+        print(f"  {key:42s} {c['real_time_factor']:8.0f} x real time   {c['label']}")
+    for key, v in speedup.items():
+        print(f"  {key}: {v:.2f} x the full sub-steps in the same run (same results)")
     print(f"wrote {args.out}")
     return 0
 

@@ -18,10 +18,14 @@ Measures, in one run on one core:
    The difference between the two models (set-valued vs regularised friction) is reported
    separately, and for the thesis friction only the cost at rtol 1e-3 is compared.
 
-Both run on one core: the BLAS/OpenMP thread pools are limited to one thread before numpy is
-imported (solve_ivp's linear algebra would otherwise spread over the cores, and CPU time counts
-every thread).  Costs are CPU times of this process (``time.process_time``); the speed-up at the
-production step ``SolverSettings().time_step_s`` is reported separately.
+Both run on one core: the process is pinned to one (``os.sched_setaffinity``) and the
+BLAS/OpenMP thread pools are limited to one thread before numpy is imported (solve_ivp's linear
+algebra would otherwise spread over the cores, and CPU time counts every thread).  Costs are CPU
+times of this process (``time.process_time``); the speed-up at the production step
+``SolverSettings().time_step_s`` is reported separately.  The real-time factors are also
+measured, in the same run, with every sub-step taken in full
+(``SolverSettings.hold_stuck_circuits`` off, the same results to the last bit, asserted), and
+the 1-minute load average is recorded before and after (the VM's two cores are shared).
 
 Run: ``.venv/bin/python benchmarks/bench_reeving.py [--quick]``; writes
 ``benchmarks/results/reeving.json``.
@@ -67,22 +71,47 @@ def operations(t: np.ndarray) -> np.ndarray:
     return p
 
 
-def real_time_factor(topo, friction, duration_s: float, repeats: int) -> dict:
+def pin_one_core() -> int | None:
+    try:
+        cores = sorted(os.sched_getaffinity(0))
+        os.sched_setaffinity(0, {cores[-1]})
+        return cores[-1]
+    except (AttributeError, OSError):
+        return None
+
+
+def real_time_factor(topo, friction, duration_s: float, repeats: int,
+                     hold: bool = True) -> tuple[dict, object]:
     t = np.arange(0.0, duration_s + 1e-9, 0.1)
     pay = np.repeat(operations(t)[:, None], topo.n_winches, axis=1)
     best = np.inf
-    model = None
+    model = run = None
     for _ in range(repeats):
-        model = ReevingModel(topo, friction=friction)
+        model = ReevingModel(topo, friction=friction,
+                             solver=SolverSettings(hold_stuck_circuits=hold))
         model.settle_static(LOAD_KG)
         t0 = time.process_time()
-        model.run(t, pay)
+        run = model.run(t, pay)
         best = min(best, time.process_time() - t0)
     c = model.solver_counters
     return {"simulated_s": duration_s, "cpu_s": best, "real_time_factor": duration_s / best,
+            "hold_stuck_circuits": hold,
             "steps": c["steps"], "us_per_step": best / c["steps"] * 1e6,
             "iterations_per_step": c["iterations"] / c["steps"],
-            "nonconverged_steps": c["nonconverged_steps"]}
+            "held_step_fraction": c["held_steps"] / c["steps"],
+            "nonconverged_steps": c["nonconverged_steps"]}, run
+
+
+def real_time_pair(topo, friction, duration_s: float, repeats: int) -> dict:
+    """The real-time factor with the held path (default) and with every sub-step in full,
+    alternating, in this run; the runs must give the same results."""
+    on, run_on = real_time_factor(topo, friction, duration_s, repeats)
+    off, run_off = real_time_factor(topo, friction, duration_s, repeats, hold=False)
+    for f in ("block_z_m", "fall_force_sum_N", "n_stuck", "pin_force_N"):
+        assert np.array_equal(getattr(run_on, f), getattr(run_off, f)), f
+    on["full_substeps"] = off
+    on["speedup_vs_full_substeps"] = off["cpu_s"] / on["cpu_s"]
+    return on
 
 
 # ---------------------------------------------------------------- accuracy scenario
@@ -254,16 +283,18 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter run (~30 s)")
     args = ap.parse_args(argv)
+    core = pin_one_core()
     topo = build_reeving(ReevingGeometry())
-    out = {"machine": machine(), "model": "4x20 Thialf, 102 sheaves + block, 3000 t",
+    out = {"machine": machine(), "pinned_core": core,
+           "model": "4x20 Thialf, 102 sheaves + block, 3000 t",
            "default_time_step_s": SolverSettings().time_step_s}
     # warm-up (numba compile / cache load)
     ours(topo, 0.002)
 
     duration = 120.0 if args.quick else 600.0
     reps = 2 if args.quick else 3
-    out["real_time_thesis_friction"] = real_time_factor(topo, THESIS, duration, reps)
-    out["real_time_coulomb_friction"] = real_time_factor(topo, COULOMB, duration, reps)
+    out["real_time_thesis_friction"] = real_time_pair(topo, THESIS, duration, reps)
+    out["real_time_coulomb_friction"] = real_time_pair(topo, COULOMB, duration, reps)
 
     # accuracy-matched comparison (Coulomb friction)
     s_ref, _, m_ref = ours(topo, 0.002 / 16)
@@ -328,16 +359,25 @@ def main(argv=None) -> int:
         "us_per_step_thesis_friction": out["real_time_thesis_friction"]["us_per_step"],
         "speedup_vs_radau_matched": prod["speedup"],
         "speedup_vs_radau_interpolated": prod["speedup_interpolated"],
-        "targets_issue_3": {"real_time_factor_min": 1000.0, "speedup_vs_solve_ivp_min": 100.0},
+        "targets": {"real_time_factor_min": 3000.0, "speedup_vs_solve_ivp_min": 100.0},
     }
     rt = out["real_time_thesis_friction"]
     rc = out["real_time_coulomb_friction"]
     print(f"machine: {out['machine']['cpu_model']}, {out['machine']['cpu_count']} cpus, "
           f"{out['machine']['platform']}")
+    out["load_average_1min_after"] = os.getloadavg()[0]
+    print(f"pinned to core {core}, load average {out['machine']['load_average_1min']:.2f} "
+          f"before, {out['load_average_1min_after']:.2f} after")
     print(f"real-time factor (h = 2 ms, {duration:.0f} s of operations, 3000 t): "
           f"thesis friction {rt['real_time_factor']:.0f}x ({rt['us_per_step']:.2f} us/step, "
-          f"{rt['iterations_per_step']:.2f} active-set solves/step), "
+          f"{rt['iterations_per_step']:.2f} active-set solves/step, "
+          f"{100 * rt['held_step_fraction']:.0f} % of the steps held), "
           f"Coulomb {rc['real_time_factor']:.0f}x")
+    print(f"  every sub-step in full, same run: thesis friction "
+          f"{rt['full_substeps']['real_time_factor']:.0f}x, Coulomb "
+          f"{rc['full_substeps']['real_time_factor']:.0f}x (held path "
+          f"{rt['speedup_vs_full_substeps']:.2f}x / {rc['speedup_vs_full_substeps']:.2f}x, "
+          f"same results)")
     print("accuracy-matched vs solve_ivp Radau (Coulomb friction, 12 s):")
     print(f"  {'ours h [ms]':>12} {'err [%]':>9} {'cpu [s]':>9} | {'ivp rtol':>9} "
           f"{'err [%]':>9} {'cpu [s]':>9} | speed-up (interpolated to equal error)")
@@ -359,7 +399,7 @@ def main(argv=None) -> int:
     (res / "reeving.json").write_text(json.dumps(out, indent=2))
     pr = out["production"]
     print(f"production h = {pr['time_step_s'] * 1e3:g} ms: "
-          f"{pr['real_time_factor_thesis_friction']:.0f}x real time (target >= 1000x), "
+          f"{pr['real_time_factor_thesis_friction']:.0f}x real time (target >= 3000x), "
           f"{pr['speedup_vs_radau_matched']:.0f}x vs Radau at matched accuracy "
           f"({pr['speedup_vs_radau_interpolated']:.0f}x interpolated; target >= 100x)")
     print(f"wrote {res / 'reeving.json'}")

@@ -80,7 +80,22 @@ that way and the first/last segment of a circuit (ending on its boundary nodes) 
 two circuits' sweeps as well gave nothing measurable).  No ``fastmath``.  About 0.65 us per
 step with all sheaves stuck and 1.1-1.4 us while hoisting (4x20, thesis or Coulomb friction,
 one core of the development machine; ~2000x real time at h = 2 ms over hoist/rest cycles,
-2.4 us per step before).
+2.4 us per step before).  Loops that only decide (the stick test) count instead of storing, so
+that they vectorise; the diagonal and the static limits are recomputed where they are used.
+
+Held circuits (``SolverSettings.hold_stuck_circuits``, on by default): most of the time a
+crane's sheaves all stick (free hanging: 98 % of the coupled model's 10 ms intervals), and a
+step then only evaluates every segment to find that no sheave breaks away.  For a circuit at
+rest (every sheave stuck with v = 0, its payout held) the segment lengths are fixed, so with
+the linear wire the tensions and each sheave's stick reaction are affine in the block motion;
+:func:`_stays_stuck` bounds them over the interval's range of (z, w, prescribed w) and, if
+every reaction stays below its static limit by a margin far above round-off, the circuit's
+sub-steps are skipped (a prescribed block: only its block height is moved, to the values the
+steps would give).  A free block at rest takes chunks of 5 sub-steps with the sheaves held
+(segments and block row only), tests them afterwards over the range the block went through,
+and takes a chunk again in full when the test fails.  Either way the state is the full
+algorithm's to the last bit (tested in ``tests/physics/test_held_circuits.py``); the sub-steps
+run where a sheave may slip.  ``solver_counters["held_steps"]`` counts the steps held.
 
 Accuracy: frictionless, with Coulomb friction (mu_stat = mu_kin) or with a constant friction
 factor the histories converge at first order in h (tests/physics/test_convergence.py).  With
@@ -94,6 +109,7 @@ own dynamics when it tilts (a tilting block is prescribed per circuit by the cou
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -125,8 +141,8 @@ DEFAULT_FRICTION_RADIUS_M = 0.0087
 
 # indices into the scalar parameter vector of the kernels
 _P_THETA, _P_EA, _P_C1, _P_C2, _P_C3, _P_NONLIN, _P_BETA, _P_FRIC, _P_MUK, _P_MUS, _P_LAM, \
-    _P_MZ, _P_G, _P_MAXIT, _P_TOL, _P_ZFREE, _P_ALLPI = range(17)
-_N_PAR = 17
+    _P_MZ, _P_G, _P_MAXIT, _P_TOL, _P_ZFREE, _P_ALLPI, _P_HOLD = range(18)
+_N_PAR = 18
 # rows of the per-segment work array
 _S_G, _S_TS = range(2)          # conductance or stiffness, predictor tension
 _N_WS = 2
@@ -134,7 +150,7 @@ _N_WS = 2
 _H_D, _H_LO, _H_UP, _H_BC, _H_RHS, _H_FKH, _H_FS, _H_FN, _H_CP, _H_Y, _H_YY, _H_V1 = range(12)
 _N_WH = 12
 # counters
-_C_STEPS, _C_ITER, _C_NONCONV, _C_MAXIT = range(4)
+_C_STEPS, _C_ITER, _C_NONCONV, _C_MAXIT, _C_HELD = range(5)
 
 
 @dataclass(frozen=True)
@@ -177,12 +193,18 @@ class SolverSettings:
         and the last iterate is kept).
     stick_tolerance : float
         Relative tolerance on the static friction limit in the stick test.
+    hold_stuck_circuits : bool
+        Skip the sub-steps of a circuit at rest whose sheaves provably stay stuck through an
+        interval (linear wire, friction on, its payout held; see :func:`_stays_stuck`): the
+        same results to the last bit, faster.  False: every sub-step runs in full (the
+        reference the held path is tested against).
     """
 
     time_step_s: float = 0.002
     theta: float = 0.52
     max_active_set_iterations: int = 60
     stick_tolerance: float = 1e-9
+    hold_stuck_circuits: bool = True
 
     def __post_init__(self) -> None:
         if not self.time_step_s > 0.0:
@@ -527,6 +549,84 @@ def _middle_row(stuck_m, d_m, g_lo, g_up, r_m, b_m, ca, ya, yya, cb, yb, yyb):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _stays_stuck_segment(ua, ub, geo_j, wire_j, a, ea, beta, z_c, w_c, c_ts, d2):
+    """Tension, predictor tension, a k and whether it may go slack, of one segment of a circuit
+    at rest (scalars; inlined into :func:`_stays_stuck`)."""
+    du = ua - ub
+    kk = ea * (1.0 / (wire_j + du))
+    tel = kk * (geo_j - wire_j - du - a * z_c)
+    tsz = a * kk
+    t_c = tel - beta * tsz * w_c
+    ts_c = tel - c_ts * tsz * w_c
+    slack = not t_c - tsz * d2 > 1e-8 * abs(t_c) + 1e-6
+    return t_c, ts_c, tsz, slack
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _stays_stuck(o, e, so, se, cu, pl, pr, u, geo, wire, afall, cwrap, rho, all_pi, ea, beta,
+                 mu_s, h, hth, a_pred, b_pred, z_c, dz, w_c, dw, wc_c, dwc, t_s, ts_s, k_s):
+    """Whether every sheave of a circuit at rest stays stuck through an interval (inlined into
+    :func:`_interval`; ``o, e`` its sheaves, ``so, se`` its segments, ``cu`` its index, all
+    unsigned; t_s, ts_s, k_s : (n_segments,) scratch).
+
+    The circuit's sheaves are all stuck with v = 0 and its ends do not move (payout held), so
+    every segment keeps its length L_j, and for the linear wire its tension and predictor
+    tension are affine in the block height z and velocity w of a step's start state, and each
+    sheave's stick reaction (what :func:`_interval` computes as ``row residual / h``) is affine
+    in them and in the step's prescribed velocity w_c (k_j = EA / L_j, c_j = beta k_j)::
+
+        T_j  = k_j (G_j - W_j - du_j - a_j z) - beta a_j k_j w
+        T*_j = k_j (G_j - W_j - du_j - a_j z) - (a_pred + beta b_pred) a_j k_j w
+        r_i  = bc_i w_c / h - (T*_out - T*_in),
+        bc_i = a_out g_out - a_in g_in = h theta (beta + h theta) (a_out k_out - a_in k_in)
+
+    The sub-steps' (z, w, w_c) lie in the box centre +- (dz, dw, dwc).  True only if over the
+    whole box every segment stays taut and every reaction stays below the static limit
+    ``mu_stat |F_pin| r / R`` (|F_pin| is 1-Lipschitz in the two tensions) by a margin of 1e-8
+    of the tensions, far above the round-off between this form and the step's own expressions.
+    Then each sub-step's stick test passes and the step leaves the circuit's sheaves as they
+    are: the caller skips them (the same state to the last bit).
+    """
+    one = uint64(1)
+    c_ts = a_pred + beta * b_pred
+    d2 = dz + beta * dw                     # |dT/dz| dz + |dT/dw| dw = a k d2
+    d1 = dz + c_ts * dw                     # the same for T*
+    hb = hth * (beta + hth)
+    n_bad = 0
+    t_s[so], ts_s[so], k_s[so], bad = _stays_stuck_segment(
+        pl, u[o], geo[so], wire[so], afall[so], ea, beta, z_c, w_c, c_ts, d2)
+    n_bad += bad
+    j = se - one
+    t_s[j], ts_s[j], k_s[j], bad = _stays_stuck_segment(
+        u[e - one], pr, geo[j], wire[j], afall[j], ea, beta, z_c, w_c, c_ts, d2)
+    n_bad += bad
+    cu1 = cu + one
+    for j in range(so + one, se - one):
+        ia = j - cu1
+        ib = j - cu
+        t_s[j], ts_s[j], k_s[j], bad = _stays_stuck_segment(
+            u[ia], u[ib], geo[j], wire[j], afall[j], ea, beta, z_c, w_c, c_ts, d2)
+        n_bad += bad
+    for i in range(o, e):
+        j = i + cu
+        ti = t_s[j]
+        to = t_s[j + one]
+        dk = k_s[j + one] - k_s[j]
+        bcw = hb * dk * wc_c / h
+        r_c = bcw - (ts_s[j + one] - ts_s[j])
+        d_r = abs(dk) * (hb / h * dwc + d1)
+        if all_pi:
+            f_c = ti + to
+        else:
+            f2 = ti * ti + to * to - 2.0 * ti * to * cwrap[i]
+            f_c = math.sqrt(f2) if f2 > 0.0 else 0.0
+        f_lo = (f_c - (k_s[j] + k_s[j + one]) * d2) * rho[i]
+        margin = 1e-8 * (abs(ti) + abs(to) + abs(bcw)) + 1e-6
+        n_bad += not abs(r_c) + d_r + margin < mu_s * f_lo
+    return n_bad == 0
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off, lw, rw, geo,
               wire, afall, msh, cwrap, rho, par, u, v, zw, bvel, stuck, sgn, tension, trial, cnt,
               pbuf, cbuf, v1e, gg, tss, dd, bc, rhs, fkh, fs, fn, cp, yv, yy):
@@ -551,20 +651,25 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
     u, v : (n_sheaves,) state [m, m/s]; zw : (2, n_circuits) block z [m] and w [m/s] seen by
         each circuit (all equal for the free block); bvel : (2, n_circuits) boundary
         velocities of the last step [m/s]; stuck, sgn : (n_sheaves,) int8 stick flag and slip
-        direction; tension, trial : (n_segments,) tensions of the state at the start of the
-        last step.
-    cnt : int64 counters.
-    pbuf (6, max(n_winches, n_circuits)), cbuf (10, n_circuits) rows 0-4, 6, 8 : work (z, w
-        at the start; z, w targets of the step; prescribed w of the step; free sheaves and
-        inconsistent sheaves per circuit).
+        direction; tension : (n_segments,) work here (the callers recompute the state's
+        tensions after the interval); trial : (n_segments,) not used here.
+    cnt : int64 counters (steps, iterations, non-converged steps, most iterations, held
+        steps).
+    pbuf (6, max(n_winches, n_circuits)), cbuf (10, n_circuits) rows 0-4, 6-9 : work (z, w
+        at the start; z, w targets of the step; prescribed w of the step; free sheaves, moving
+        sheaves (v != 0 at the start of the step), inconsistent sheaves, and 1 for a circuit
+        held through the interval (prescribed block) or 2 while a chunk is taken held (free
+        block), per circuit; a free block's held chunk keeps its z range in rows 0-1).
     v1e : (n_sheaves + 2 n_circuits,) work: the new velocities in a padded node layout, node
         k = 0 .. n+1 of circuit c (boundary, sheaves, boundary) at
         ``sheave_offset[c] + 2 c + k`` (sheave i at ``i + 2 c + 1``; the boundary nodes hold
         0), so that the neighbours of every sheave exist.
     gg, tss : (n_segments,) work: conductance h theta (c + h theta k), predictor tension.
-    dd, bc, rhs, fkh, fs, fn, cp, yv, yy : (n_sheaves,) work: diagonal, block column and
-        right-hand side of the sheave rows, h x kinetic friction force, static friction limit,
-        normal force x r / R, Thomas scratch (cp, then the stick reactions), solutions.
+    dd, bc, rhs, fkh, fs, fn, cp, yv, yy : (n_sheaves,) work: (dd and fs not used: the
+        diagonal ``m + g_in + g_out`` and the static limit ``mu_stat fn`` are recomputed where
+        they are needed), block column and right-hand side of the sheave rows, h x kinetic
+        friction force (read only for slipping rows), normal force x r / R, Thomas scratch,
+        solutions (yy also holds the state a free block's held chunk may go back to).
     (Separate 1D arguments rather than rows of 2D arrays: LLVM vectorises the loops only
     over arguments; views made inside the function defeat its alias analysis.)
 
@@ -616,7 +721,140 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
         cbuf[1, c] = zw[1, c]
         v1e[sh_off[c] + 2 * c] = 0.0            # boundary nodes of the padded layout
         v1e[sh_off[c + 1] + 2 * c + 1] = 0.0
-    for s in range(nsub):
+        cbuf[9, c] = 0.0
+    # ---- circuits at rest that stay stuck through the interval (prescribed block, friction,
+    # linear wire): their sub-steps change nothing but the block height they see, so they are
+    # skipped below (cbuf[9] = 1).  At rest: every sheave stuck with v = 0, the payout at its
+    # ends held and its boundary velocities 0.  The sub-steps' block motion (z, w at the start
+    # of each step, the step's prescribed w) is that of the step loop below, the same
+    # expressions; :func:`_stays_stuck` tests the stick reactions over its range.
+    hold = par[_P_HOLD] > 0.5
+    if hold and (not free) and fric and (not nonlin):
+        for c in range(n_c):
+            ql = lw[c]
+            qr = rw[c]
+            if ql >= 0 and pay_end[ql] != p_cur[ql]:
+                continue
+            if qr >= 0 and pay_end[qr] != p_cur[qr]:
+                continue
+            if bvel[0, c] != 0.0 or bvel[1, c] != 0.0:
+                continue
+            n_mov = 0
+            for i in range(uint64(sh_off[c]), uint64(sh_off[c + 1])):
+                n_mov += (stuck[i] == 0) | (v[i] != 0.0)
+            if n_mov > 0:
+                continue
+            za = cbuf[0, c]
+            zs = za
+            ws = cbuf[1, c]
+            z_lo = z_hi = zs
+            w_lo = w_hi = ws
+            wc_lo = math.inf
+            wc_hi = -math.inf
+            for s in range(nsub):
+                f1 = (s + 1) / nsub
+                if herm:
+                    t2 = f1 * f1
+                    t3 = t2 * f1
+                    wa = cbuf[1, c] * dt
+                    wb = w_end[c] * dt
+                    zt = ((2.0 * t3 - 3.0 * t2 + 1.0) * za + (t3 - 2.0 * t2 + f1) * wa
+                          + (3.0 * t2 - 2.0 * t3) * z_end[c] + (t3 - t2) * wb)
+                    wt = ((6.0 * t2 - 6.0 * f1) * za + (3.0 * t2 - 4.0 * f1 + 1.0) * wa
+                          + (6.0 * f1 - 6.0 * t2) * z_end[c] + (3.0 * t2 - 2.0 * f1) * wb) / dt
+                else:
+                    zt = za + (z_end[c] - za) * f1
+                    wt = math.nan
+                wcs = ((zt - zs) / h - (1.0 - th) * ws) / th
+                wc_lo = min(wc_lo, wcs)
+                wc_hi = max(wc_hi, wcs)
+                zs = zt                         # (z, w) at the start of the next step
+                ws = wcs if math.isnan(wt) else wt
+                if s < nsub - 1:
+                    z_lo = min(z_lo, zs)
+                    z_hi = max(z_hi, zs)
+                    w_lo = min(w_lo, ws)
+                    w_hi = max(w_hi, ws)
+                else:                           # the state at the end of the interval
+                    cbuf[2, c] = zs
+                    cbuf[3, c] = ws
+            # (finite, as the step loop checks: otherwise the steps find the NaN)
+            if not (abs(w_lo) < 1e300 and abs(w_hi) < 1e300 and abs(wc_lo) < 1e300
+                    and abs(wc_hi) < 1e300 and abs(z_lo) < 1e300 and abs(z_hi) < 1e300
+                    and abs(zs) < 1e300 and abs(ws) < 1e300):
+                continue
+            pl = p_cur[ql] if ql >= 0 else 0.0
+            pr = -p_cur[qr] if qr >= 0 else 0.0
+            if _stays_stuck(uint64(sh_off[c]), uint64(sh_off[c + 1]), uint64(seg_off[c]),
+                            uint64(seg_off[c + 1]), uint64(c), pl, pr, u, geo, wire, afall,
+                            cwrap, rho, all_pi, ea, beta, mu_s, h, hth, a_pred, b_pred,
+                            0.5 * (z_lo + z_hi), 0.5 * (z_hi - z_lo), 0.5 * (w_lo + w_hi),
+                            0.5 * (w_hi - w_lo), 0.5 * (wc_lo + wc_hi), 0.5 * (wc_hi - wc_lo),
+                            tension, tss, gg):
+                cbuf[9, c] = 1.0
+        n_held = 0
+        for c in range(n_c):
+            n_held += cbuf[9, c] == 1.0
+        if n_held == n_c:
+            # every circuit stays stuck: the steps would only move the block height they see
+            # to the values found above (and the boundary velocities stay 0)
+            for c in range(n_c):
+                zw[0, c] = cbuf[2, c]
+                zw[1, c] = cbuf[3, c]
+                bvel[0, c] = 0.0
+                bvel[1, c] = 0.0
+            cnt[_C_STEPS] += nsub
+            cnt[_C_ITER] += nsub
+            cnt[_C_HELD] += nsub
+            if cnt[_C_MAXIT] < 1:
+                cnt[_C_MAXIT] = 1
+            for q in range(n_w):
+                p_cur[q] = pay_end[q]
+            return True
+    # ---- a free block with every circuit at rest (the whole payout held): chunks of up to 5
+    # sub-steps are first taken with the sheaves held (cbuf[9] = 2: only the segments and the
+    # block row), recording the range of the block's (z, w) at the steps' starts and of its new
+    # velocity; if :func:`_stays_stuck` passes over that range for every circuit, these were
+    # the full algorithm's steps (the same state to the last bit), otherwise the chunk is taken
+    # again from its start by the full algorithm.  yy holds the state to go back to.
+    chunk_free = hold and z_free and fric and (not nonlin) and n_sh >= 2 * n_c + 4
+    if chunk_free:
+        for q in range(n_w):
+            if pay_end[q] != p_cur[q]:
+                chunk_free = False
+        for c in range(n_c):
+            if bvel[0, c] != 0.0 or bvel[1, c] != 0.0:
+                chunk_free = False
+    s = 0
+    s_chunk = 0
+    chunk_end = 0
+    held_chunk = False
+    w_lo = w_hi = wc_lo = wc_hi = 0.0
+    while s < nsub:
+        if chunk_free and s == chunk_end:
+            n_mov = 0
+            for i in range(n_sh):
+                n_mov += (stuck[i] == 0) | (v[i] != 0.0)
+            rest = n_mov == 0
+            s_chunk = s
+            chunk_end = min(s + 5, nsub)
+            held_chunk = rest
+            for c in range(n_c):
+                cbuf[9, c] = 2.0 if rest else 0.0
+                if rest:
+                    yy[c] = zw[0, c]
+                    yy[n_c + c] = zw[1, c]
+                    cbuf[0, c] = zw[0, c]       # z range of the chunk per circuit
+                    cbuf[1, c] = zw[0, c]
+            if rest:
+                for q in range(4):
+                    yy[2 * n_c + q] = cnt[q]
+                w_lo = w_hi = zw[1, 0]
+                for c in range(n_c):
+                    w_lo = min(w_lo, zw[1, c])
+                    w_hi = max(w_hi, zw[1, c])
+                wc_lo = math.inf
+                wc_hi = -math.inf
         f0 = s / nsub
         f1 = (s + 1) / nsub
         # ---- boundary displacements (payout ramp) and prescribed block heights of the step
@@ -653,6 +891,7 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
         # and conductances g = h theta (c + h theta k) (slack: the segment carries nothing).
         # The first and last segment of a circuit end at its boundary nodes (drum or dead end,
         # moving over the step from p0 to p1); the interior ones join sheaves i - 1 and i.
+        nbad = 0                # non-finite trial tensions (a NaN would be masked as slack)
         for c in range(n_c):
             o = sh_off[c]
             so = seg_off[c]
@@ -670,13 +909,17 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
             pr1 = pbuf[5, c]
             vl = (pl1 - pl0) / h
             vr = (pr1 - pr0) / h
+            if cbuf[9, c] == 1.0:               # stays stuck: nothing else of it is needed
+                bvel[0, c] = vl
+                bvel[1, c] = vr
+                continue
             e_last = sh_off[c + 1] - 1
             # first segment: boundary node 0 -> sheave o
             tr, t_, g_, ts_ = _segment_terms(pl0, u[o], bvel[0, c], v[o], th * (pl1 - pl0),
                                              a_pred * v[o], vl, b_pred * v[o], geo[so],
                                              wire[so], afall[so], z, w, dzp, wp, nonlin, ea,
                                              c1, c2, c3, beta, hth)
-            trial[so] = tr
+            nbad += 0 if abs(tr) < math.inf else 1
             tension[so] = t_
             gg[so] = g_
             tss[so] = ts_
@@ -686,7 +929,7 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                                              b_pred * v[e_last], vr, geo[se - 1], wire[se - 1],
                                              afall[se - 1], z, w, dzp, wp, nonlin, ea, c1, c2,
                                              c3, beta, hth)
-            trial[se - 1] = tr
+            nbad += 0 if abs(tr) < math.inf else 1
             tension[se - 1] = t_
             gg[se - 1] = g_
             tss[se - 1] = ts_
@@ -706,7 +949,7 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                                                      a_pred * vb, b_pred * va, b_pred * vb,
                                                      geo[j], wire[j], afall[j], z, w, dzp, wp,
                                                      True, ea, c1, c2, c3, beta, hth)
-                    trial[j] = tr
+                    nbad += 0 if abs(tr) < math.inf else 1
                     tension[j] = t_
                     gg[j] = g_
                     tss[j] = ts_
@@ -720,46 +963,51 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                                                      a_pred * vb, b_pred * va, b_pred * vb,
                                                      geo[j], wire[j], afall[j], z, w, dzp, wp,
                                                      False, ea, c1, c2, c3, beta, hth)
-                    trial[j] = tr
+                    nbad += 0 if abs(tr) < math.inf else 1
                     tension[j] = t_
                     gg[j] = g_
                     tss[j] = ts_
-        # block row sums (four partial sums: no long latency chain); a NaN or inf in any trial
-        # tension propagates into the check
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
-        s3 = 0.0
-        r0 = 0.0
-        r1 = 0.0
-        r2 = 0.0
-        r3 = 0.0
-        n4 = n_seg - n_seg % 4
-        for j in range(0, n4, 4):
-            s0 += afall[j] * gg[j]
-            s1 += afall[j + 1] * gg[j + 1]
-            s2 += afall[j + 2] * gg[j + 2]
-            s3 += afall[j + 3] * gg[j + 3]
-            r0 += afall[j] * tss[j] + 0.0 * trial[j]
-            r1 += afall[j + 1] * tss[j + 1] + 0.0 * trial[j + 1]
-            r2 += afall[j + 2] * tss[j + 2] + 0.0 * trial[j + 2]
-            r3 += afall[j + 3] * tss[j + 3] + 0.0 * trial[j + 3]
-        for j in range(n4, n_seg):
-            s0 += afall[j] * gg[j]
-            r0 += afall[j] * tss[j] + 0.0 * trial[j]
-        sum_ag = (s0 + s1) + (s2 + s3)
-        sum_at = (r0 + r1) + (r2 + r3)
-        check = sum_at
+        # block row sums of the free block (four partial sums: no long latency chain); a
+        # prescribed block needs none
+        sum_ag = 0.0
+        sum_at = 0.0
+        if z_free:
+            s0 = 0.0
+            s1 = 0.0
+            s2 = 0.0
+            s3 = 0.0
+            r0 = 0.0
+            r1 = 0.0
+            r2 = 0.0
+            r3 = 0.0
+            n4 = n_seg - n_seg % 4
+            for j in range(0, n4, 4):
+                s0 += afall[j] * gg[j]
+                s1 += afall[j + 1] * gg[j + 1]
+                s2 += afall[j + 2] * gg[j + 2]
+                s3 += afall[j + 3] * gg[j + 3]
+                r0 += afall[j] * tss[j]
+                r1 += afall[j + 1] * tss[j + 1]
+                r2 += afall[j + 2] * tss[j + 2]
+                r3 += afall[j + 3] * tss[j + 3]
+            for j in range(n4, n_seg):
+                s0 += afall[j] * gg[j]
+                r0 += afall[j] * tss[j]
+            sum_ag = (s0 + s1) + (s2 + s3)
+            sum_at = (r0 + r1) + (r2 + r3)
+        # a NaN or inf in a trial tension (or a block sum) stops the integration
+        check = sum_at if nbad == 0 else math.nan
 
         # ---- sheave rows of (M + h theta C + h^2 theta^2 K) v1 = M v0 + h F* (+ h r) and the
         # friction limits from the state's tensions (sheave i of circuit c: in-segment i + c)
         for c in range(n_c):
+            if cbuf[9, c] != 0.0:
+                continue
             cu = uint64(c)
             for i in range(uint64(sh_off[c]), uint64(sh_off[c + 1])):
                 j = i + cu
                 gi = gg[j]
                 go = gg[j + ONE]
-                dd[i] = msh[i] + gi + go
                 bc[i] = afall[j + ONE] * go - afall[j] * gi
                 rhs[i] = msh[i] * v[i] + h * (tss[j + ONE] - tss[j])
                 ti = tension[j]
@@ -770,18 +1018,24 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                     fn2 = ti * ti + to * to - 2.0 * ti * to * cwrap[i]
                     fnr = (math.sqrt(fn2) if fn2 > 0.0 else 0.0) * rho[i]
                 fn[i] = fnr
-                fs[i] = mu_s * fnr
         # slip state: a slipping sheave keeps slipping with mu(|v0|) (eq. 2.20); at rest it sticks
         for c in range(n_c):
+            if cbuf[9, c] != 0.0:
+                cbuf[6, c] = 0.0
+                cbuf[7, c] = 0.0
+                continue
             nf = 0
             ib = uint64(sh_off[c])
             ie = uint64(sh_off[c + 1])
+            nmov = 0
             if fric:
+                # (fkh of a stuck row is never read: the solve makes the row v = 0)
                 for i in range(ib, ie):
-                    slip = (stuck[i] == 0) & (v[i] != 0.0)
+                    mov = v[i] != 0.0
+                    slip = (stuck[i] == 0) & mov
                     stuck[i] = 0 if slip else 1
-                    fkh[i] = 0.0
                     nf += slip
+                    nmov += mov
                 if nf > 0:
                     # mu_kin where lambda |v| >= 38 (the Stribeck term is below round-off) ...
                     n_str = 0
@@ -804,7 +1058,9 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                 for i in range(ib, ie):
                     fkh[i] = 0.0
                     nf += stuck[i] == 0
+                nmov = 1
             cbuf[6, c] = nf
+            cbuf[7, c] = nmov
         dz = mz + sum_ag
         rz = mz * zw[1, 0] + h * (sum_at - mz * par[_P_G] + f_hook)
 
@@ -827,6 +1083,8 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                 sden = dz
                 snum = rz
             for c in range(n_c):
+                if cbuf[9, c] != 0.0:
+                    continue
                 o, e, m, n_a, n_b, wc = _twist_setup(sh_off, cbuf, c, n_c, z_free, v1e)
                 if m == e:                      # all sheaves stuck: v1 = 0 (written)
                     continue
@@ -834,21 +1092,25 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                 ca = ya = yya = cb = yb = yyb = 0.0
                 for k in range(n_a):
                     i = o + k                   # top down
-                    ca, ya, yya = _elim_row(stuck[i], dd[i], gg[i + cu], gg[i + cu + ONE],
+                    ca, ya, yya = _elim_row(stuck[i], msh[i] + gg[i + cu] + gg[i + cu + ONE],
+                                            gg[i + cu], gg[i + cu + ONE],
                                             rhs[i] - fkh[i] - bc[i] * wc, bc[i], ca, ya, yya)
                     cp[i] = ca
                     yv[i] = ya
                     yy[i] = yya
                     if k < n_b:
                         i = e - ONE - k         # bottom up
-                        cb, yb, yyb = _elim_row(stuck[i], dd[i], gg[i + cu + ONE], gg[i + cu],
+                        cb, yb, yyb = _elim_row(stuck[i],
+                                                msh[i] + gg[i + cu] + gg[i + cu + ONE],
+                                                gg[i + cu + ONE], gg[i + cu],
                                                 rhs[i] - fkh[i] - bc[i] * wc, bc[i], cb, yb,
                                                 yyb)
                         cp[i] = cb
                         yv[i] = yb
                         yy[i] = yyb
                 # middle row: the lo side from the top chain, the up side from the bottom one
-                xa, xxa = _middle_row(stuck[m], dd[m], gg[m + cu], gg[m + cu + ONE],
+                xa, xxa = _middle_row(stuck[m], msh[m] + gg[m + cu] + gg[m + cu + ONE],
+                                      gg[m + cu], gg[m + cu + ONE],
                                       rhs[m] - fkh[m] - bc[m] * wc, bc[m], ca, ya, yya, cb, yb,
                                       yyb)
                 yv[m] = xa
@@ -885,6 +1147,9 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                         v1e[i + q0] = yv[i]
             if z_free:
                 w1 = snum / sden
+                if held_chunk:
+                    wc_lo = min(wc_lo, w1)
+                    wc_hi = max(wc_hi, w1)
                 for c in range(n_c):
                     if cbuf[6, c] == 0.0:
                         continue
@@ -896,11 +1161,16 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
             if not fric:
                 converged = True
                 break
-            # stick reactions (friction force on the wire that keeps v1_i = 0: row residual / h)
-            # and the sheaves whose state is inconsistent with them
+            # stick reactions (friction force on the wire that keeps v1_i = 0: row residual / h,
+            # static limit mu_stat F_pin r / R) and the sheaves whose state is inconsistent with
+            # them: only counted here (a loop without stores, which vectorises), the rare
+            # inconsistent step recomputes the same expressions below
             nviol = 0
             lim = 1.0 + tol
             for c in range(n_c):
+                if cbuf[9, c] != 0.0:
+                    cbuf[8, c] = 0.0
+                    continue
                 wc = w1 if z_free else cbuf[4, c]
                 q0 = uint64(2 * c + 1)
                 cu = uint64(c)
@@ -909,12 +1179,9 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                     q = i + q0
                     r = (bc[i] * wc - rhs[i] - gg[i + cu] * v1e[q - ONE]
                          - gg[i + cu + ONE] * v1e[q + ONE]) / h
-                    cp[i] = r
-                    bad_stuck = abs(r) > fs[i] * lim + 1e-12
+                    bad_stuck = abs(r) > mu_s * fn[i] * lim + 1e-12
                     bad_slip = sgn[i] * v1e[q] < 0.0
-                    bad = bad_stuck if stuck[i] != 0 else bad_slip
-                    nv += bad
-                    yv[i] = 1.0 if bad else 0.0     # (yv is free after the solve)
+                    nv += bad_stuck if stuck[i] != 0 else bad_slip
                 cbuf[8, c] = nv
                 nviol += nv
             if nviol == 0:
@@ -925,13 +1192,15 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
             for c in range(n_c):
                 if cbuf[8, c] == 0.0:
                     continue
-                q0 = 2 * c + 1
-                for i in range(sh_off[c], sh_off[c + 1]):
-                    if yv[i] == 0.0:            # consistent (the tests below are false)
-                        continue
+                wc = w1 if z_free else cbuf[4, c]
+                q0 = uint64(2 * c + 1)
+                cu = uint64(c)
+                for i in range(uint64(sh_off[c]), uint64(sh_off[c + 1])):
+                    q = i + q0
                     if stuck[i] != 0:
-                        r = cp[i]
-                        if abs(r) > fs[i] * (1.0 + tol) + 1e-12:
+                        r = (bc[i] * wc - rhs[i] - gg[i + cu] * v1e[q - ONE]
+                             - gg[i + cu + ONE] * v1e[q + ONE]) / h
+                        if abs(r) > mu_s * fn[i] * lim + 1e-12:
                             # breakaway: slip in the direction of the driving force; the
                             # Stribeck drop to mu_kin is taken as instantaneous (lambda |v| >> 1
                             # within a step)
@@ -940,7 +1209,7 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                             fkh[i] = h * sgn[i] * mu_k * fn[i]
                             cbuf[6, c] += 1.0
                             changed += 1
-                    elif sgn[i] * v1e[i + q0] < 0.0:
+                    elif sgn[i] * v1e[q] < 0.0:
                         stuck[i] = 1
                         cbuf[6, c] -= 1.0
                         changed += 1
@@ -956,8 +1225,11 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
         if it > cnt[_C_MAXIT]:
             cnt[_C_MAXIT] = it
 
-        # ---- new state: q1 = q0 + h (theta v1 + (1 - theta) v0)
+        # ---- new state: q1 = q0 + h (theta v1 + (1 - theta) v0); a circuit that was at rest
+        # and stays stuck keeps u (u + h (theta 0 + (1 - theta) 0) = u) and v = 0
         for c in range(n_c):
+            if cbuf[6, c] == 0.0 and cbuf[7, c] == 0.0:
+                continue
             q0 = uint64(2 * c + 1)
             for i in range(uint64(sh_off[c]), uint64(sh_off[c + 1])):
                 v1 = 0.0 if stuck[i] != 0 else v1e[i + q0]
@@ -975,6 +1247,42 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                 check += zw[1, c]
         if not math.isfinite(check + w1):       # a NaN or inf in the state: stop at once
             return False
+        s += 1
+        if held_chunk:
+            if s < chunk_end:                   # (z, w) at the start of the next step
+                for c in range(n_c):
+                    cbuf[0, c] = min(cbuf[0, c], zw[0, c])
+                    cbuf[1, c] = max(cbuf[1, c], zw[0, c])
+                    w_lo = min(w_lo, zw[1, c])
+                    w_hi = max(w_hi, zw[1, c])
+            else:
+                held_chunk = False
+                ok = True
+                for c in range(n_c):
+                    cbuf[9, c] = 0.0
+                    ql = lw[c]
+                    qr = rw[c]
+                    pl = p_cur[ql] if ql >= 0 else 0.0
+                    pr = -p_cur[qr] if qr >= 0 else 0.0
+                    z_lo = cbuf[0, c]
+                    z_hi = cbuf[1, c]
+                    if ok and not _stays_stuck(
+                            uint64(sh_off[c]), uint64(sh_off[c + 1]), uint64(seg_off[c]),
+                            uint64(seg_off[c + 1]), uint64(c), pl, pr, u, geo, wire, afall,
+                            cwrap, rho, all_pi, ea, beta, mu_s, h, hth, a_pred, b_pred,
+                            0.5 * (z_lo + z_hi), 0.5 * (z_hi - z_lo), 0.5 * (w_lo + w_hi),
+                            0.5 * (w_hi - w_lo), 0.5 * (wc_lo + wc_hi), 0.5 * (wc_hi - wc_lo),
+                            tension, tss, gg):
+                        ok = False
+                if ok:
+                    cnt[_C_HELD] += s - s_chunk
+                else:                           # take the chunk again in full
+                    for c in range(n_c):
+                        zw[0, c] = yy[c]
+                        zw[1, c] = yy[n_c + c]
+                    for q in range(4):
+                        cnt[q] = int(yy[2 * n_c + q])
+                    s = s_chunk
     for q in range(n_w):
         p_cur[q] = pay_end[q]
     return True
@@ -1289,6 +1597,7 @@ class ReevingModel:
         p[_P_TOL] = solver.stick_tolerance
         p[_P_ZFREE] = 1.0 if t.falls > 0 else 0.0
         p[_P_ALLPI] = 1.0 if np.all(self._cwrap == -1.0) else 0.0     # all wraps 180 deg
+        p[_P_HOLD] = 1.0 if solver.hold_stuck_circuits else 0.0
         # state
         self._u = np.zeros(n_sh)
         self._v = np.zeros(n_sh)
@@ -1301,7 +1610,7 @@ class ReevingModel:
         self._payout = np.zeros(t.n_winches)
         self._hook = 0.0
         self._time = 0.0
-        self._cnt = np.zeros(4, dtype=np.int64)
+        self._cnt = np.zeros(5, dtype=np.int64)
         # work
         self._ws = np.zeros((_N_WS, n_seg))
         self._wh = np.zeros((_N_WH, n_sh))
@@ -1337,6 +1646,14 @@ class ReevingModel:
                                            self.friction.stribeck_lambda_s_per_m)
         self._par[_P_MUK] = self.friction.mu_kin
         self._par[_P_MUS] = self.friction.mu_stat
+
+    def set_hold_stuck_circuits(self, hold: bool) -> None:
+        """Switch :attr:`SolverSettings.hold_stuck_circuits` (the results do not change, only
+        the time they take; the full algorithm is the reference of the held path).  Applies
+        to every later step, also through :meth:`kernel_args` handed out before (a
+        ``CoupledLift.reset`` restores the parameters its reevings were built with)."""
+        self.solver = dataclasses.replace(self.solver, hold_stuck_circuits=bool(hold))
+        self._par[_P_HOLD] = 1.0 if self.solver.hold_stuck_circuits else 0.0
 
     @property
     def suspended_mass_kg(self) -> float:
@@ -1597,10 +1914,10 @@ class ReevingModel:
             (h_max [s] float, payout (n_w,), sheave_offset int64 (n_c+1,),
              segment_offset int64 (n_c+1,), left_winch int64 (n_c,), right_winch int64 (n_c,),
              geometric_length (n_seg,), wire_length (n_seg,), is_fall (n_seg,),
-             sheave_mass (n_sh,), cos_wrap (n_sh,), friction_arm_ratio (n_sh,), params (17,),
+             sheave_mass (n_sh,), cos_wrap (n_sh,), friction_arm_ratio (n_sh,), params (18,),
              u (n_sh,), v (n_sh,), zw (2, n_c), boundary_velocity (2, n_c), stuck int8 (n_sh,),
              slip_sign int8 (n_sh,), tension (n_seg,), trial_tension (n_seg,), ws (2, n_seg),
-             wh (12, n_sh), counters int64 (4,), pbuf (6, max(n_w, n_c)), cbuf (10, n_c),
+             wh (12, n_sh), counters int64 (5,), pbuf (6, max(n_w, n_c)), cbuf (10, n_c),
              measuring_in_segment int64 (n_s,), cos_beta float, v1e (n_sh + 2 n_c,))
 
         Re-fetch it after changing the solver settings (h_max is a copy of
@@ -1841,10 +2158,14 @@ class ReevingModel:
 
     @property
     def solver_counters(self) -> dict[str, int]:
-        """Steps taken, active-set iterations, non-converged steps, most iterations in a step."""
+        """Steps taken, active-set iterations, non-converged steps, most iterations in a step,
+        and the steps in which every sheave was held stuck without being solved for
+        (``held_steps``, see :attr:`SolverSettings.hold_stuck_circuits`; a step with a
+        prescribed block counts if all its circuits were)."""
         c = self._cnt
         return {"steps": int(c[_C_STEPS]), "iterations": int(c[_C_ITER]),
-                "nonconverged_steps": int(c[_C_NONCONV]), "max_iterations": int(c[_C_MAXIT])}
+                "nonconverged_steps": int(c[_C_NONCONV]), "max_iterations": int(c[_C_MAXIT]),
+                "held_steps": int(c[_C_HELD])}
 
     @property
     def nonconverged_steps(self) -> int:
