@@ -4,7 +4,8 @@ Simulates a 30 min free-hanging dual lift (case seed 13 of
 :func:`~hoist_estimator.diagnosis.cases.draw_case`, ``sheave_friction`` + ``sensor_dynamics``
 hidden), writes it as an mcap bag, and runs ``hoist-estimator diagnose`` on it as a user would
 (a subprocess, progress on stderr passed through). Baseline measured in the same run: one model
-run over the whole bag (``predict_pins``), so the total reads as "model runs' worth". Writes
+run over the whole bag (``predict_pins``, the second of two in one process: the first also
+builds the vessel path and loads the kernels), so the total reads as "model runs' worth". Writes
 ``benchmarks/results/diagnose_30min.json``, with the machine's load average before and after
 (the machine is shared: the wall time depends on it). Target: under 2 minutes on 2 cores
 (``--jobs 2``, the CLI's default).
@@ -47,8 +48,14 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / "lift"
         write_recording(rec, bag)
+        # one model run over the whole bag, as the diagnosis's runs are: the first in a
+        # process also builds the vessel path (kept for the next) and loads the kernels
+        rec_read = read_recording(bag)
         t0 = time.perf_counter()
-        predict_pins(base, read_recording(bag), settle_s=0.0)
+        predict_pins(base, rec_read, settle_s=0.0)
+        first_run = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        predict_pins(base, rec_read, settle_s=0.0)
         one_run = time.perf_counter() - t0
         load_before = os.getloadavg()
         t0 = time.perf_counter()
@@ -66,8 +73,11 @@ def main() -> int:
            "hidden": list(case.hidden), "identified": res["identified"],
            "gap_before": res["gap_before"], "gap_after": res["gap_after"],
            "wall_s": total, "engine_s": res["elapsed_s"], "model_runs": res["model_runs"],
-           "one_model_run_s": one_run, "wall_in_model_runs": total / one_run,
+           "one_model_run_s": one_run, "first_model_run_s": first_run,
+           "wall_in_model_runs": total / one_run,
            "jobs": args.jobs, "recalibrated": [s["name"] for s in res.get("recalibrated", [])],
+           "params": {s["name"]: s["params"] for s in res["steps"]},
+           "truth": {n: case.values[n] for n in case.hidden},
            "explained": res.get("explained"), "floor_gap": res.get("floor_gap"),
            "load_average_before": list(load_before), "load_average_after": list(load_after),
            "target_s": 120.0}

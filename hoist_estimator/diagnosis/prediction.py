@@ -65,7 +65,9 @@ Limits (what the model cannot know from the sensor streams)
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -248,6 +250,66 @@ class _VesselPath:
         for j in range(3):
             out[:, 6 + j] = np.interp(tq, self._t, self._a[:, j])
         return out
+
+
+class _PathCache:
+    """The vessel paths of the recent recordings, each with its values on the model grid.
+
+    A diagnosis runs the model some sixty times on one bag, over the whole bag or a fit
+    window that starts where the bag does; building the quintic path (``BPoly.
+    from_derivatives`` loops over the MRU samples in Python) took more time than the model
+    run itself (profiled, the diagnosis of a 30 min bag: 1.6 s per run against the kernel's
+    1.2 s). A path is kept by the content of the MRU samples it is built from (a hash of
+    their times and values, from the window's first usable sample to the bag's last), so an
+    edited or another stream never meets a stale path, and a window that ends earlier gets
+    the same polynomials (each interval's depends only on its two samples) and a prefix of
+    the same grid values, bit for bit. The grid values are 9 floats per model step (13 MB
+    for 30 min at 10 ms), so only the last ``size`` paths are kept.
+    """
+
+    def __init__(self, size: int = 2) -> None:
+        self.size = size
+        self._paths: OrderedDict[tuple, tuple[_VesselPath, dict]] = OrderedDict()
+
+    @staticmethod
+    def _key(mru: MruStream, idx: np.ndarray) -> tuple:
+        h = hashlib.blake2b(digest_size=16)
+        for f in ("t_s",) + MruStream.FIELDS:
+            h.update(np.ascontiguousarray(np.asarray(getattr(mru, f), dtype=float)[idx])
+                     .tobytes())
+            h.update(b"|")
+        return (int(idx.size), h.hexdigest())
+
+    def path(self, mru: MruStream, lo: float) -> _VesselPath:
+        """The path through the usable samples from ``lo`` [s] to the end of the stream (at
+        least two: the caller checked its window)."""
+        idx = _usable_mru(mru, lo, np.inf)
+        key = self._key(mru, idx)
+        hit = self._paths.get(key)
+        if hit is None:
+            hit = (_VesselPath(mru, idx), {})
+            self._paths[key] = hit
+            while len(self._paths) > self.size:
+                self._paths.popitem(last=False)
+        else:
+            self._paths.move_to_end(key)
+        return hit[0]
+
+    def on_grid(self, path: _VesselPath, dt_s: float, nt: int) -> np.ndarray:
+        """``path`` at ``t_first_s + k dt_s``, k < nt (a prefix of the longest grid)."""
+        grids = next((g for p, g in self._paths.values() if p is path), None)
+        if grids is None:
+            return path(path.t_first_s + np.arange(nt) * dt_s)
+        key = float(dt_s)
+        full = grids.get(key)
+        if full is None:
+            n_all = int(math.floor((path.t_last_s - path.t_first_s) / dt_s + 1e-9)) + 1
+            full = path(path.t_first_s + np.arange(max(n_all, nt)) * dt_s)
+            grids[key] = full
+        return full[:nt]
+
+
+_PATHS = _PathCache()
 
 
 def vessel_path(mru: MruStream, t_s: np.ndarray) -> np.ndarray:
@@ -653,15 +715,17 @@ def predict_pins(cfg: Config, rec: Recording, *, cranes: Sequence[str] | None = 
     if idx.size < 2:
         raise InputError("fewer than 2 usable MRU samples (finite heave, roll, pitch and rates) "
                          "in the time window")
-    path = _VesselPath(rec.mru, idx)
+    # the path from the window's start to the stream's end (the same polynomials where the
+    # window ends earlier), kept for the next run on this bag (:class:`_PathCache`)
+    path = _PATHS.path(rec.mru, lo)
     cl = coupled_lift(cfg, names)
     dt = cl.dt_s
-    t_a, t_b = path.t_first_s, path.t_last_s
+    t_a, t_b = path.t_first_s, float(np.asarray(rec.mru.t_s, dtype=float)[idx[-1]])
     nt = int(math.floor((t_b - t_a) / dt + 1e-9)) + 1
     if nt < 2:
         raise InputError("the MRU samples in the time window span less than one model step")
     t_grid = t_a + np.arange(nt) * dt
-    presc = path(t_grid)
+    presc = _PATHS.on_grid(path, dt, nt)
     n_w = cl.reevings[0].topology.n_winches
     payout = np.zeros((nt, len(names), n_w))
     states = {}

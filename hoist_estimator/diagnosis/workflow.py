@@ -136,7 +136,10 @@ class DiagnoseSettings:
     fit_window_s : float
         Length of the fit part used by the fits and the probes that re-run the model [s]
         (bounds the cost of a long bag; the closed-form fits and the probes of the sensor
-        effects use the whole fit part).
+        effects use the whole fit part). 360 s is the whole fit part of a 600 s bag, the
+        longest of the studies; with 600 s the benchmark's 30 min bag
+        (``benchmarks/bench_diagnose.py``) took 144 s against 103 s at the same load, for the
+        same result (both effects named, held-out gap 0.270).
     max_evals : int
         Model runs per parameter of a fit that re-runs the model.
     min_load_range : float
@@ -158,7 +161,7 @@ class DiagnoseSettings:
     min_excess_drop: float = 1.0
     max_effects: int = 3
     jobs: int = 1
-    fit_window_s: float = 600.0
+    fit_window_s: float = 360.0
     max_evals: int = 17
     min_load_range: float = 0.25
     recalibrate: bool = True
@@ -688,7 +691,21 @@ def diagnose(cfg: Config, rec: Recording, *, baseline_effects: list[str] | None 
     Returns
     -------
     DiagnosisResult
+
+    Notes
+    -----
+    Every BLAS call inside runs on one thread (:func:`~hoist_estimator.diagnosis.threads.
+    blas_threads`; the parallelism is ``settings.jobs``).
     """
+    from hoist_estimator.diagnosis.threads import blas_threads
+
+    with blas_threads(1):
+        return _diagnose(cfg, rec, baseline_effects, settings, progress)
+
+
+def _diagnose(cfg: Config, rec: Recording, baseline_effects: list[str] | None,
+              settings: DiagnoseSettings, progress: Callable[[str], None] | None
+              ) -> DiagnosisResult:
     t_start = time.perf_counter()
     say = progress or (lambda msg: None)
     rec = rec.without_truth()

@@ -324,6 +324,48 @@ def test_bag_round_trip_gives_the_same_prediction(with_friction, tmp_path):
         np.testing.assert_allclose(b.model_pin_force_N, a.model_pin_force_N, atol=1.0)
 
 
+def test_a_window_that_ends_earlier_is_the_prefix_of_the_whole_run(frictionless):
+    """The model is causal and the vessel path local: a run to 60 s is the first part of the
+    run over the whole bag, to the bit (the diagnosis's fit-window runs rely on it)."""
+    cfg, rec, pred = frictionless
+    part = predict_pins(cfg, rec, settle_s=0.0, t_end_s=60.0)
+    n = part.model_t_s.size
+    assert 0 < n < pred.model_t_s.size
+    np.testing.assert_array_equal(part.model_t_s, pred.model_t_s[:n])
+    np.testing.assert_array_equal(part.model_pin_force_N, pred.model_pin_force_N[:n])
+
+
+def test_an_edited_motion_stream_is_not_served_a_kept_path(frictionless, monkeypatch):
+    """The vessel path is kept by the content of the MRU samples: the same bag with 1 cm more
+    heave from 60 s on predicts what a process that never saw the first bag predicts."""
+    from hoist_estimator.diagnosis import prediction
+
+    cfg, rec, pred = frictionless
+    m = rec.mru
+    heave = np.asarray(m.heave_m, float).copy()
+    heave[np.asarray(m.t_s) > 60.0] += 0.01
+    edited = dataclasses.replace(rec, mru=dataclasses.replace(m, heave_m=heave))
+    kept = predict_pins(cfg, edited, settle_s=0.0)
+    monkeypatch.setattr(prediction, "_PATHS", prediction._PathCache())
+    fresh = predict_pins(cfg, edited, settle_s=0.0)
+    np.testing.assert_array_equal(kept.model_pin_force_N, fresh.model_pin_force_N)
+    late = pred.model_t_s > 61.0
+    assert np.max(np.abs(kept.model_pin_force_N[late] - pred.model_pin_force_N[late])) > 100.0
+
+
+def test_blas_runs_on_one_thread_inside_and_as_before_after():
+    from hoist_estimator.diagnosis.threads import _openblas_libraries, blas_threads
+
+    libs = _openblas_libraries()
+    if not libs:
+        pytest.skip("no OpenBLAS library found in this process")
+    before = [get() for _, get in libs]
+    with blas_threads(1) as limited:
+        assert limited == len(libs)
+        assert [get() for _, get in libs] == [1] * len(libs)
+    assert [get() for _, get in libs] == before
+
+
 # --- errors ------------------------------------------------------------------------------------
 
 
