@@ -855,6 +855,21 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
                     w_hi = max(w_hi, zw[1, c])
                 wc_lo = math.inf
                 wc_hi = -math.inf
+                for c in range(n_c):            # the segments' length terms (see below)
+                    ql = lw[c]
+                    qr = rw[c]
+                    pl = p_cur[ql] + 0.0 if ql >= 0 else 0.0
+                    pr = -(p_cur[qr] + 0.0) if qr >= 0 else 0.0
+                    o = sh_off[c]
+                    n = sh_off[c + 1] - o
+                    for k in range(n + 1):
+                        j = seg_off[c] + k
+                        ua = pl if k == 0 else u[o + k - 1]
+                        ub = pr if k == n else u[o + k]
+                        du = ua - ub
+                        inv_l = 1.0 / (wire[j] + du)
+                        trial[j] = geo[j] - wire[j] - du
+                        v1e[j] = inv_l
         f0 = s / nsub
         f1 = (s + 1) / nsub
         # ---- boundary displacements (payout ramp) and prescribed block heights of the step
@@ -892,81 +907,103 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
         # The first and last segment of a circuit end at its boundary nodes (drum or dead end,
         # moving over the step from p0 to p1); the interior ones join sheaves i - 1 and i.
         nbad = 0                # non-finite trial tensions (a NaN would be masked as slack)
-        for c in range(n_c):
-            o = sh_off[c]
-            so = seg_off[c]
-            se = seg_off[c + 1]
-            z = zw[0, c]
-            w = zw[1, c]
-            if not z_free:
-                zt = z if held else cbuf[2, c]
-                cbuf[4, c] = ((zt - z) / h - (1.0 - th) * w) / th      # prescribed w of step
-            dzp = a_pred * w
-            wp = b_pred * w
-            pl0 = pbuf[2, c]
-            pl1 = pbuf[4, c]
-            pr0 = pbuf[3, c]
-            pr1 = pbuf[5, c]
-            vl = (pl1 - pl0) / h
-            vr = (pr1 - pr0) / h
-            if cbuf[9, c] == 1.0:               # stays stuck: nothing else of it is needed
-                bvel[0, c] = vl
+        if held_chunk and s > s_chunk:
+            # a held chunk's later steps: every sheave stuck with v = 0 and the ends held, so
+            # each segment's length terms are those of the chunk's first step (cached below:
+            # G - W - du in trial, 1 / L in v1e) and the step's velocity terms
+            # vanish; the same expressions as _segment_terms with va = vb = 0 (exact zeros),
+            # for the predictor tensions of the block row (the conductances stay those of the
+            # first step: a segment going slack fails the chunk's test)
+            for c in range(n_c):
+                z = zw[0, c]
+                w = zw[1, c]
+                dzp = a_pred * w
+                wp = b_pred * w
+                for j in range(uint64(seg_off[c]), uint64(seg_off[c + 1])):
+                    a = afall[j]
+                    inv_l = v1e[j]
+                    tel = ea * ((trial[j] - a * z) * inv_l)
+                    kj = ea * inv_l
+                    cc = beta * kj
+                    tr = tel + cc * (-(a * w))
+                    nbad += 0 if abs(tr) < math.inf else 1
+                    tss[j] = (tel + kj * (-(a * dzp))) + cc * (-(a * wp)) if tr >= 0.0 else 0.0
+        else:
+            for c in range(n_c):
+                o = sh_off[c]
+                so = seg_off[c]
+                se = seg_off[c + 1]
+                z = zw[0, c]
+                w = zw[1, c]
+                if not z_free:
+                    zt = z if held else cbuf[2, c]
+                    cbuf[4, c] = ((zt - z) / h - (1.0 - th) * w) / th      # prescribed w of step
+                dzp = a_pred * w
+                wp = b_pred * w
+                pl0 = pbuf[2, c]
+                pl1 = pbuf[4, c]
+                pr0 = pbuf[3, c]
+                pr1 = pbuf[5, c]
+                vl = (pl1 - pl0) / h
+                vr = (pr1 - pr0) / h
+                if cbuf[9, c] == 1.0:               # stays stuck: nothing else of it is needed
+                    bvel[0, c] = vl
+                    bvel[1, c] = vr
+                    continue
+                e_last = sh_off[c + 1] - 1
+                # first segment: boundary node 0 -> sheave o
+                tr, t_, g_, ts_ = _segment_terms(pl0, u[o], bvel[0, c], v[o], th * (pl1 - pl0),
+                                                 a_pred * v[o], vl, b_pred * v[o], geo[so],
+                                                 wire[so], afall[so], z, w, dzp, wp, nonlin, ea,
+                                                 c1, c2, c3, beta, hth)
+                nbad += 0 if abs(tr) < math.inf else 1
+                tension[so] = t_
+                gg[so] = g_
+                tss[so] = ts_
+                # last segment: sheave e_last -> boundary node n+1
+                tr, t_, g_, ts_ = _segment_terms(u[e_last], pr0, v[e_last], bvel[1, c],
+                                                 a_pred * v[e_last], th * (pr1 - pr0),
+                                                 b_pred * v[e_last], vr, geo[se - 1], wire[se - 1],
+                                                 afall[se - 1], z, w, dzp, wp, nonlin, ea, c1, c2,
+                                                 c3, beta, hth)
+                nbad += 0 if abs(tr) < math.inf else 1
+                tension[se - 1] = t_
+                gg[se - 1] = g_
+                tss[se - 1] = ts_
+                bvel[0, c] = vl                     # boundary velocities of this step
                 bvel[1, c] = vr
-                continue
-            e_last = sh_off[c + 1] - 1
-            # first segment: boundary node 0 -> sheave o
-            tr, t_, g_, ts_ = _segment_terms(pl0, u[o], bvel[0, c], v[o], th * (pl1 - pl0),
-                                             a_pred * v[o], vl, b_pred * v[o], geo[so],
-                                             wire[so], afall[so], z, w, dzp, wp, nonlin, ea,
-                                             c1, c2, c3, beta, hth)
-            nbad += 0 if abs(tr) < math.inf else 1
-            tension[so] = t_
-            gg[so] = g_
-            tss[so] = ts_
-            # last segment: sheave e_last -> boundary node n+1
-            tr, t_, g_, ts_ = _segment_terms(u[e_last], pr0, v[e_last], bvel[1, c],
-                                             a_pred * v[e_last], th * (pr1 - pr0),
-                                             b_pred * v[e_last], vr, geo[se - 1], wire[se - 1],
-                                             afall[se - 1], z, w, dzp, wp, nonlin, ea, c1, c2,
-                                             c3, beta, hth)
-            nbad += 0 if abs(tr) < math.inf else 1
-            tension[se - 1] = t_
-            gg[se - 1] = g_
-            tss[se - 1] = ts_
-            bvel[0, c] = vl                     # boundary velocities of this step
-            bvel[1, c] = vr
-            # interior segments j join sheaves j - c - 1 and j - c (unsigned indices: no
-            # negative-index wrap-around, so the loop vectorises)
-            cu1 = uint64(c + 1)
-            cu = uint64(c)
-            if nonlin:
-                for j in range(uint64(so + 1), uint64(se - 1)):
-                    ia = j - cu1
-                    ib = j - cu
-                    va = v[ia]
-                    vb = v[ib]
-                    tr, t_, g_, ts_ = _segment_terms(u[ia], u[ib], va, vb, a_pred * va,
-                                                     a_pred * vb, b_pred * va, b_pred * vb,
-                                                     geo[j], wire[j], afall[j], z, w, dzp, wp,
-                                                     True, ea, c1, c2, c3, beta, hth)
-                    nbad += 0 if abs(tr) < math.inf else 1
-                    tension[j] = t_
-                    gg[j] = g_
-                    tss[j] = ts_
-            else:
-                for j in range(uint64(so + 1), uint64(se - 1)):
-                    ia = j - cu1
-                    ib = j - cu
-                    va = v[ia]
-                    vb = v[ib]
-                    tr, t_, g_, ts_ = _segment_terms(u[ia], u[ib], va, vb, a_pred * va,
-                                                     a_pred * vb, b_pred * va, b_pred * vb,
-                                                     geo[j], wire[j], afall[j], z, w, dzp, wp,
-                                                     False, ea, c1, c2, c3, beta, hth)
-                    nbad += 0 if abs(tr) < math.inf else 1
-                    tension[j] = t_
-                    gg[j] = g_
-                    tss[j] = ts_
+                # interior segments j join sheaves j - c - 1 and j - c (unsigned indices: no
+                # negative-index wrap-around, so the loop vectorises)
+                cu1 = uint64(c + 1)
+                cu = uint64(c)
+                if nonlin:
+                    for j in range(uint64(so + 1), uint64(se - 1)):
+                        ia = j - cu1
+                        ib = j - cu
+                        va = v[ia]
+                        vb = v[ib]
+                        tr, t_, g_, ts_ = _segment_terms(u[ia], u[ib], va, vb, a_pred * va,
+                                                         a_pred * vb, b_pred * va, b_pred * vb,
+                                                         geo[j], wire[j], afall[j], z, w, dzp, wp,
+                                                         True, ea, c1, c2, c3, beta, hth)
+                        nbad += 0 if abs(tr) < math.inf else 1
+                        tension[j] = t_
+                        gg[j] = g_
+                        tss[j] = ts_
+                else:
+                    for j in range(uint64(so + 1), uint64(se - 1)):
+                        ia = j - cu1
+                        ib = j - cu
+                        va = v[ia]
+                        vb = v[ib]
+                        tr, t_, g_, ts_ = _segment_terms(u[ia], u[ib], va, vb, a_pred * va,
+                                                         a_pred * vb, b_pred * va, b_pred * vb,
+                                                         geo[j], wire[j], afall[j], z, w, dzp, wp,
+                                                         False, ea, c1, c2, c3, beta, hth)
+                        nbad += 0 if abs(tr) < math.inf else 1
+                        tension[j] = t_
+                        gg[j] = g_
+                        tss[j] = ts_
         # block row sums of the free block (four partial sums: no long latency chain); a
         # prescribed block needs none
         sum_ag = 0.0
@@ -1258,6 +1295,9 @@ def _interval(dt, h_max, pay_end, z_end, w_end, fh0, fh1, p_cur, sh_off, seg_off
             else:
                 held_chunk = False
                 ok = True
+                for c in range(n_c):
+                    v1e[sh_off[c] + 2 * c] = 0.0            # (the cache's) boundary nodes
+                    v1e[sh_off[c + 1] + 2 * c + 1] = 0.0
                 for c in range(n_c):
                     cbuf[9, c] = 0.0
                     ql = lw[c]
