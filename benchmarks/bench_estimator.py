@@ -5,7 +5,9 @@
    10 Hz crane state: p50 / p99 over all inputs and over the ticks (MRU samples, which step the
    model). Baseline in the same run: the plant's own step for one tick (``plant.advance`` +
    ``output``), so the ratio says what the estimator adds to the model.
-2. Offline replay of a one-hour bag (read from disk + estimate): real-time factor.
+2. Offline replay of a one-hour bag (read from disk + estimate): real-time factor, and the
+   replay's time over the time its plant took in it (``plant.advance`` + ``output`` +
+   ``reset``, timed inside the same replay: what the estimator adds to the model offline).
 
 Writes ``benchmarks/results/estimator.json`` and prints a table; names the machine.
 
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -42,6 +45,27 @@ def make_plant(cfg, cranes, kind):
     return CoupledPlant(cfg, cranes)
 
 
+class TimedPlant:
+    """A plant whose ``advance``, ``output`` and ``reset`` are timed (``seconds``)."""
+
+    def __init__(self, plant) -> None:
+        self._plant = plant
+        self.seconds = 0.0
+
+    def __getattr__(self, name):
+        attr = getattr(self._plant, name)
+        if name not in ("advance", "output", "reset"):
+            return attr
+
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return attr(*args, **kwargs)
+            finally:
+                self.seconds += time.perf_counter() - t0
+        return timed
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=60.0, help="length of the replayed bag")
@@ -65,8 +89,12 @@ def main() -> int:
         t0 = time.perf_counter()
         back = read_recording(bag)
         t_read = time.perf_counter() - t0
+        plant = make_plant(cfg, cranes, args.plant)
+        if hasattr(plant, "warm_up"):
+            plant.warm_up()
+        timed = TimedPlant(plant)
         t0 = time.perf_counter()
-        res = replay(cfg, back, plant=make_plant(cfg, cranes, args.plant))
+        res = replay(cfg, back, plant=timed)
         t_replay = time.perf_counter() - t0
     # 1. per-input latency on the first 10 minutes (after JIT warm-up)
     est = Estimator(cfg, make_plant(cfg, cranes, args.plant))
@@ -117,8 +145,11 @@ def main() -> int:
                     "replay_s": t_replay,
                     "replay_real_time_factor": duration / t_replay,
                     "read_and_replay_real_time_factor": duration / (t_read + t_replay),
+                    "plant_in_replay_s": timed.seconds,
+                    "replay_over_plant": t_replay / timed.seconds,
                     "ticks": res.ticks},
     }
+    out["load_average"] = list(os.getloadavg())
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"estimator_{args.plant}.json").write_text(json.dumps(out, indent=2) + "\n")
     m = out["machine"]
@@ -135,7 +166,8 @@ def main() -> int:
     o = out["offline"]
     print(f"offline replay of {duration / 60:.0f} min: {o['replay_s']:.1f} s "
           f"({o['replay_real_time_factor']:.0f}x real time; with reading the bag "
-          f"{o['read_and_replay_real_time_factor']:.0f}x; target 100x)")
+          f"{o['read_and_replay_real_time_factor']:.0f}x; target 100x); its plant "
+          f"{o['plant_in_replay_s']:.1f} s, replay / plant {o['replay_over_plant']:.2f}")
     return 0
 
 

@@ -13,6 +13,7 @@ import dataclasses
 import math
 
 import numpy as np
+from numba import njit
 
 from hoist_estimator.estimation.plant import PlantOutput, warm_up_inputs
 from hoist_estimator.io.config import Config
@@ -136,26 +137,13 @@ class CoupledPlant:
         n = max(1, int(round(dt / self._lift.dt_s)))
         quintic = measured and self._accel_measured
         sgrid, basis = self._basis(n, quintic)
-        x0, r0, a0, x1, r1, a1 = v0[:3], v0[3:6], v0[6:], v1[:3], v1[3:6], v1[6:]
         path = np.empty((n + 1, 9))
-        if quintic:
-            h, dh, ddh = basis
-            coef = (x0, dt * r0, dt * dt * a0, dt * dt * a1, dt * r1, x1)
-            path[:, :3] = sum(np.outer(h[k], coef[k]) for k in range(6))
-            path[:, 3:6] = sum(np.outer(dh[k], coef[k]) for k in range(6)) / dt
-            path[:, 6:] = sum(np.outer(ddh[k], coef[k]) for k in range(6)) / (dt * dt)
-        else:
-            hb, db = basis
-            path[:, :3] = np.outer(hb[0], x0) + np.outer(hb[1], dt * r0) + np.outer(hb[2], x1) \
-                + np.outer(hb[3], dt * r1)
-            path[:, 3:6] = (np.outer(db[0], x0) + np.outer(db[2], x1)) / dt \
-                + np.outer(db[1], r0) + np.outer(db[3], r1)
-            path[:, 6:] = np.outer(1 - sgrid, a0) + np.outer(sgrid, a1)
-        path[0] = v0  # the model's current vessel motion, exactly
+        pay_path = np.empty((n + 1,) + pay0.shape)
+        sup_path = np.empty(n + 1)
+        _input_paths(dt, v0, v1, quintic, sgrid, basis[0], basis[1],
+                     basis[2] if quintic else basis[1], pay0, pay1, self._pay_ref,
+                     self._support, self._support_target, path, pay_path, sup_path)
         self._accel_measured = measured
-        pay_path = ((1 - sgrid)[:, None, None] * pay0[None] + sgrid[:, None, None] * pay1[None]
-                    - self._pay_ref[None])
-        sup_path = (1 - sgrid) * self._support + sgrid * self._support_target
         self._lift.run(path, pay_path, sup_path, record_every=n)
         self._support = self._support_target
         self._static = self._static0 + self._share * self._support
@@ -210,6 +198,82 @@ class CoupledPlant:
                            float(np.asarray(self._static).reshape(-1)[i]),
                            float(np.min(reeving.fall_tensions_N())),
                            bool(stuck >= reeving.topology.n_sheaves))
+
+
+def _input_paths_reference(dt, v0, v1, quintic, sgrid, basis, pay0, pay1, pay_ref, support,
+                           support_target):
+    """The model's inputs over one tick as numpy expressions (the reference of
+    :func:`_input_paths`): the vessel's Hermite path (n + 1, 9), the winch payouts
+    (n + 1, n_cranes, n_winches) [m] and the load's support force (n + 1,) [N]."""
+    n = sgrid.size - 1
+    x0, r0, a0, x1, r1, a1 = v0[:3], v0[3:6], v0[6:], v1[:3], v1[3:6], v1[6:]
+    path = np.empty((n + 1, 9))
+    if quintic:
+        h, dh, ddh = basis
+        coef = (x0, dt * r0, dt * dt * a0, dt * dt * a1, dt * r1, x1)
+        path[:, :3] = sum(np.outer(h[k], coef[k]) for k in range(6))
+        path[:, 3:6] = sum(np.outer(dh[k], coef[k]) for k in range(6)) / dt
+        path[:, 6:] = sum(np.outer(ddh[k], coef[k]) for k in range(6)) / (dt * dt)
+    else:
+        hb, db = basis
+        path[:, :3] = np.outer(hb[0], x0) + np.outer(hb[1], dt * r0) + np.outer(hb[2], x1) \
+            + np.outer(hb[3], dt * r1)
+        path[:, 3:6] = (np.outer(db[0], x0) + np.outer(db[2], x1)) / dt \
+            + np.outer(db[1], r0) + np.outer(db[3], r1)
+        path[:, 6:] = np.outer(1 - sgrid, a0) + np.outer(sgrid, a1)
+    path[0] = v0  # the model's current vessel motion, exactly
+    pay_path = ((1 - sgrid)[:, None, None] * pay0[None] + sgrid[:, None, None] * pay1[None]
+                - pay_ref[None])
+    sup_path = (1 - sgrid) * support + sgrid * support_target
+    return path, pay_path, sup_path
+
+
+@njit(cache=True)
+def _input_paths(dt, v0, v1, quintic, sgrid, b0, b1, b2, pay0, pay1, pay_ref, support,
+                 support_target, path, pay_path, sup_path):  # pragma: no cover - numba
+    """:func:`_input_paths_reference` into ``path``, ``pay_path``, ``sup_path`` with the same
+    operations in the same order (the same bits). Quintic: ``b0, b1, b2`` the basis values
+    and its first and second derivatives (6, n + 1) for the coefficients
+    ``(x0, dt r0, dt^2 a0, dt^2 a1, dt r1, x1)``,
+    ``x(s) = sum_k h_k(s) coef_k``, ``x' = sum_k h_k' coef_k / dt``,
+    ``x'' = sum_k h_k'' coef_k / dt^2``; cubic: ``b0, b1`` (4, n + 1) for
+    ``(x0, dt r0, x1, dt r1)``, the accelerations linear in s."""
+    n1 = sgrid.size
+    dt2 = dt * dt
+    coef = np.empty((6, 3))
+    for d in range(3):
+        coef[0, d] = v0[d]
+        coef[1, d] = dt * v0[3 + d]
+        coef[2, d] = dt2 * v0[6 + d]
+        coef[3, d] = dt2 * v1[6 + d]
+        coef[4, d] = dt * v1[3 + d]
+        coef[5, d] = v1[d]
+    for j in range(n1):
+        s = sgrid[j]
+        for d in range(3):
+            if quintic:
+                x = 0.0
+                r = 0.0
+                a = 0.0
+                for k in range(6):
+                    x = x + b0[k, j] * coef[k, d]
+                    r = r + b1[k, j] * coef[k, d]
+                    a = a + b2[k, j] * coef[k, d]
+                path[j, d] = x
+                path[j, 3 + d] = r / dt
+                path[j, 6 + d] = a / dt2
+            else:
+                path[j, d] = (b0[0, j] * v0[d] + b0[1, j] * coef[1, d] + b0[2, j] * v1[d]
+                              + b0[3, j] * coef[4, d])
+                path[j, 3 + d] = ((b1[0, j] * v0[d] + b1[2, j] * v1[d]) / dt
+                                  + b1[1, j] * v0[3 + d] + b1[3, j] * v1[3 + d])
+                path[j, 6 + d] = (1 - s) * v0[6 + d] + s * v1[6 + d]
+        for c in range(pay0.shape[0]):
+            for w in range(pay0.shape[1]):
+                pay_path[j, c, w] = (1 - s) * pay0[c, w] + s * pay1[c, w] - pay_ref[c, w]
+        sup_path[j] = (1 - s) * support + s * support_target
+    for i in range(9):
+        path[0, i] = v0[i]
 
 
 PLANTS = ("coupled", "reeving")

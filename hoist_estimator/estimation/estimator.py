@@ -68,6 +68,25 @@ WINCH_IDLE, WINCH_HOISTING, WINCH_LOWERING = 0, 1, 2
 STATUS_OK, STATUS_LEARNING, STATUS_REINITIALIZING, STATUS_MODEL_ONLY = 0, 1, 2, 3
 
 
+def _short_sum(values) -> float:
+    """``float(np.sum(values))`` of a short sequence of floats, without numpy's per-call cost:
+    below 8 elements numpy adds them one after the other, as here (same bits)."""
+    n = len(values)
+    if n >= 8:
+        return float(np.sum(values))
+    total = 0.0
+    for k in range(n):
+        total = float(values[k]) if k == 0 else total + float(values[k])
+    return total
+
+
+def _short_mean(values) -> float:
+    """``float(np.mean(values))`` of a short non-empty sequence of floats (same bits, see
+    :func:`_short_sum`)."""
+    n = len(values)
+    return _short_sum(values) / n if n < 8 else float(np.mean(values))
+
+
 @dataclass(frozen=True)
 class EstimatorSettings:
     """Tuning of the estimator (all have documented defaults; the node exposes them).
@@ -211,6 +230,8 @@ class _Crane:
     pending: list[PinSample] = field(default_factory=list)
     filter: CraneLoadFilter | None = None
     history: deque = field(default_factory=deque)
+    # the DAF window's running maximum: (t, ratio) of the finite ratios that can still be
+    # the window's largest, ratios decreasing from the front (a monotone deque)
     daf_window: deque = field(default_factory=deque)
     last_residual_sigma_N: float = float("nan")
     nis: float = 1.0                # running mean of the squared normalised innovations [-]
@@ -220,6 +241,8 @@ class _Crane:
     was_operating: bool = False
     fold_from: float | None = None  # the model's c before a friction change [-]
     gate: PinGate | None = None
+    mode_of: CraneStateSample | None = None   # the crane state ``mode`` was computed for
+    mode: int = 0
 
 
 class Estimator:
@@ -614,9 +637,10 @@ class Estimator:
         if c.gate.persistent_change(t):
             # every pin has shown another level for longer than any glitch: a real change
             filt.reseed(c.gate.accepted_level(), 0.003)
-        n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
+        pins_model = model.pin_wire_force_N.tolist()
+        n_pins = min(c.n_sensors, len(pins_model))
         f_now = model.fall_force_N / c.falls
-        c_model = (float(np.mean(model.pin_wire_force_N[:n_pins])) / f_now
+        c_model = (_short_mean(pins_model[:n_pins]) / f_now
                    if f_now > 0 and n_pins else None)
         if c.fold_from is not None and c_model is not None and math.isfinite(c.fold_from):
             filt.rescale_pins(c.fold_from / c_model)
@@ -648,37 +672,42 @@ class Estimator:
         fs = f_static / f_static_model if f_static_model > 0 else 1.0
         for sid in range(1, c.n_sensors + 1):
             p = fresh.get(sid)
-            if p is None or sid > model.pin_wire_force_N.size:
+            if p is None or sid > len(pins_model):
                 corr.append(float("nan"))
                 continue
-            ci = model.pin_wire_force_N[sid - 1] / f_model * filt.b(sid)
+            ci = pins_model[sid - 1] / f_model * filt.b(sid)
             wire = 0.5 * p.pin_force_N / c.cos_beta
             corr.append(wire / ci)
             m_at = self._model_at(c, p.t_s) or model
             resid.append(wire - fs * filt.b(sid) * m_at.pin_wire_force_N[sid - 1])
         good = [x for x in corr if math.isfinite(x)]
         block_part = model.fall_force_N - model.hook_load_N  # block weight + inertia
-        corrected = (float(np.mean(good)) * c.falls - block_part) if good else float("nan")
+        corrected = (_short_mean(good) * c.falls - block_part) if good else float("nan")
         wires = [0.5 * p.pin_force_N / c.cos_beta for p in plc_pins]
-        plc = (c.plc_cf * float(np.sum(wires)) * c.falls / c.n_sensors - c.block_weight_N
+        plc = (c.plc_cf * _short_sum(wires) * c.falls / c.n_sensors - c.block_weight_N
                if len(wires) == c.n_sensors else float("nan"))
-        mean_pin = float(np.mean([model.pin_wire_force_N[i] * filt.b(i + 1)
-                                  for i in range(min(c.n_sensors, model.pin_wire_force_N.size))]))
+        mean_pin = (_short_mean([pins_model[i] * filt.b(i + 1) for i in range(n_pins)])
+                    if n_pins else float("nan"))
         cf = f_model / mean_pin if mean_pin > 0 else float("nan")
         per = c.falls / c.n_sensors
-        residual = float(np.sum(resid)) * per if resid else float("nan")
+        residual = _short_sum(resid) * per if resid else float("nan")
         c.last_residual_sigma_N = math.sqrt(
             len(resid) * (c.noise_wire_N * per) ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2
             + p_static * c.falls ** 2) if resid else float("nan")
         # 4. dynamic amplification over the window
         # each tick's hook load over its own static load: a change of the static estimate
         # (an operation, a load change) is not an amplification
+        # (the largest finite ratio in the window, from the monotone deque: O(1) per tick)
+        window = c.daf_window
         if t >= self._daf_from:      # not while the model settles after a (re)start
-            c.daf_window.append((t, hook / static if static > 0 else float("nan")))
-        while c.daf_window and t - c.daf_window[0][0] > self.cfg.alarms.daf_window_s:
-            c.daf_window.popleft()
-        ratios = [a for _, a in c.daf_window if math.isfinite(a)]
-        daf = max(ratios) if ratios else float("nan")
+            ratio = hook / static if static > 0 else float("nan")
+            if math.isfinite(ratio):
+                while window and window[-1][1] <= ratio:
+                    window.pop()
+                window.append((t, ratio))
+        while window and t - window[0][0] > self.cfg.alarms.daf_window_s:
+            window.popleft()
+        daf = window[0][1] if window else float("nan")
         mode = self._winch_mode(c)
         if not good:
             status = STATUS_MODEL_ONLY
@@ -693,9 +722,17 @@ class Estimator:
             model.stuck, residual, model_only=not good, status=status)
 
     def _winch_mode(self, c: _Crane) -> int:
-        if c.state is None or not len(c.state.winch_speed_m_s):
+        state = c.state
+        if state is None:
             return WINCH_IDLE
-        v = float(np.mean(c.state.winch_speed_m_s))
+        if state is not c.mode_of:      # once per crane state, not at every call
+            c.mode_of, c.mode = state, self._mode_of(state)
+        return c.mode
+
+    def _mode_of(self, state: CraneStateSample) -> int:
+        if not len(state.winch_speed_m_s):
+            return WINCH_IDLE
+        v = _short_mean(state.winch_speed_m_s)
         if v < -self.settings.winch_speed_threshold_m_s:
             return WINCH_HOISTING
         if v > self.settings.winch_speed_threshold_m_s:

@@ -763,6 +763,8 @@ class _Collector:
 
 def _is_finite(value: object) -> bool:
     """True for a finite real number (int, float, numpy scalar); False for bool, str, None."""
+    if type(value) is float:   # the usual case, first
+        return math.isfinite(value)
     if value is None or isinstance(value, (bool, str, bytes)):
         return False
     try:

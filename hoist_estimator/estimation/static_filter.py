@@ -106,6 +106,19 @@ class LevelFilterSettings:
     hold_f_idle: bool = True
 
 
+def _mean_b(x: np.ndarray) -> float:
+    """``float(np.mean(x[1:]))`` (the pin factors' mean) with numpy's summation order for
+    a few pins (one after the other below 8), without its per-call cost."""
+    n = x.size - 1
+    if n >= 8 or n < 1:
+        return float(np.mean(x[1:]))
+    b = x.tolist()
+    total = b[1]
+    for k in range(2, n + 1):
+        total += b[k]
+    return total / n
+
+
 class CraneLoadFilter:
     """Extended Kalman filter of ``[f, b_1 .. b_n]`` (see module docstring).
 
@@ -263,7 +276,7 @@ class CraneLoadFilter:
     def _common_change(self, t_s: float) -> None:
         """Once the pin factors' common change passes ``b_common_limit``, move all of it
         into f (a load change)."""
-        m = float(np.mean(self.x[1:])) / self._b_anchor
+        m = _mean_b(self.x) / self._b_anchor
         tracking = t_s - self.load_moved_s < self.s.b_common_track_s
         if abs(m - 1.0) <= (self.s.b_common_track if tracking else self.s.b_common_limit):
             return

@@ -48,3 +48,31 @@ def test_carried_load_reaches_the_hook_quasi_statically():
     out = plant.output("ps")
     assert abs(out.hook_static_N / (1.02 * hook) - 1.0) < 1e-9
     assert abs(np.mean(h[-50:]) / (1.02 * hook) - 1.0) < 2e-3
+
+
+def test_input_paths_kernel_is_the_numpy_reference_to_the_bit():
+    """The tick's vessel, payout and support paths: the numba kernel against the numpy
+    expressions it replaces (cubic and quintic Hermite paths, one and two cranes, zeros and
+    NaN-free random inputs; bit-identical, as the live = offline equality needs)."""
+    from hoist_estimator.estimation.coupled_plant import _input_paths, _input_paths_reference
+
+    plant = CoupledPlant(CFG, ["ps", "sb"])
+    rng = np.random.default_rng(11)
+    for trial in range(40):
+        n = int(rng.integers(1, 80))
+        quintic = bool(trial % 2)
+        sgrid, basis = plant._basis(n, quintic)
+        dt = float(rng.uniform(0.01, 0.3))
+        v0, v1 = rng.normal(size=9) * 10.0 ** rng.uniform(-4, 1, 9), rng.normal(size=9)
+        if trial % 5 == 0:
+            v0[:] = 0.0
+        n_cranes = 1 + trial % 2
+        pay0, pay1, ref = (rng.normal(size=(n_cranes, 4)) for _ in range(3))
+        sup0, sup1 = float(rng.normal() * 1e6), float(rng.normal() * 1e6)
+        want = _input_paths_reference(dt, v0, v1, quintic, sgrid, basis, pay0, pay1, ref,
+                                      sup0, sup1)
+        got = (np.empty((n + 1, 9)), np.empty((n + 1, n_cranes, 4)), np.empty(n + 1))
+        _input_paths(dt, v0, v1, quintic, sgrid, basis[0], basis[1],
+                     basis[2] if quintic else basis[1], pay0, pay1, ref, sup0, sup1, *got)
+        for g, w in zip(got, want):
+            assert np.array_equal(g, w), (trial, np.max(np.abs(g - w)))
