@@ -5,6 +5,7 @@ import argparse
 import json
 import math
 import sys
+from dataclasses import dataclass
 
 NAME = "replay"
 HELP = "run the estimator over a bag (offline, deterministic) or play it live onto DDS"
@@ -134,14 +135,9 @@ def run(args: argparse.Namespace) -> int:
         ns = argparse.Namespace(bag=args.bag, rate=args.rate, topics=played, clock=False,
                                 loop=False, delay=0.0, wait_subscribers=5.0, json=args.json)
         return play_run(ns)
-    import time
-
-    from hoist_estimator.cli._checks import check_lift_matches_bag, check_pins, lift_cranes
-    from hoist_estimator.estimation.coupled_plant import make_plant
-    from hoist_estimator.estimation.replay import replay, truth_errors
+    from hoist_estimator.cli._checks import lift_cranes
     from hoist_estimator.io.config import load_config
     from hoist_estimator.io.outputs import check_bag_output, check_file_output
-    from hoist_estimator.io.recording_bag import read_recording
 
     # every check before anything runs or is written
     if args.out is not None:
@@ -161,55 +157,38 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config)
     cranes = lift_cranes(cfg, args.cranes)
-    full = read_recording(args.bag, include_truth=True, topics=topic_map(args.topics, cfg))
-    rec = full.without_truth()  # the estimator never sees /truth
-    check_lift_matches_bag(rec, cfg, cranes, args.bag, args.cranes is not None)
-    check_pins(rec, cfg, cranes, args.bag)
-    tty = sys.stderr.isatty() and not args.json
-
-    def progress(frac: float) -> None:
-        if tty:
-            print(f"\r  replaying {100 * frac:5.1f} %", end="", file=sys.stderr, flush=True)
-
-    t0 = time.perf_counter()
-    cranes = [c for c in cfg.cranes if c in cranes]  # the model's order is the config's
-    result = replay(cfg, rec, plant=make_plant(cfg, cranes, args.plant), progress=progress,
-                    learned=learned)
-    wall = time.perf_counter() - t0
-    if tty:
-        print(file=sys.stderr)
-    truth = full if full.truth else None
-    errors = truth_errors(result, truth) if truth is not None else {}
-    duration = max((p.t_s[-1] for p in rec.pins if p.t_s.size), default=0.0)
+    run = _replay_bag(args, cfg, cranes, topic_map(args.topics, cfg), learned)
+    est, sums, duration, wall, meta = run.est, run.sums, run.duration_s, run.wall_s, run.meta
+    errors = sums.errors()
     g = cfg.gravity_m_per_s2
-    summary = {"bag": str(args.bag), "duration_s": float(duration), "ticks": result.ticks,
+    summary = {"bag": str(args.bag), "duration_s": float(duration), "ticks": est.ticks,
                "wall_s": wall, "real_time_factor": duration / wall if wall > 0 else None,
                "alarms": [{"t_s": a.t_s, "crane": a.crane, "level": int(a.level),
-                           "code": a.code, "message": a.message} for a in result.alarms],
+                           "code": a.code, "message": a.message} for a in run.alarms],
                "cranes": {}}
-    for crane, est in result.estimates.items():
-        if not est["t_s"].size:
+    for crane in sums.cranes:
+        c = sums.crane_summary(crane)
+        if c is None:
             continue
         summary["cranes"][crane] = {
-            "static_load_t": float(est["static_load_N"][-1] / g / 1000.0),
-            "hook_load_mean_t": float(est["hook_load_N"].mean() / g / 1000.0),
-            "plc_load_mean_t": float(_nanmean(est["plc_load_N"]) / g / 1000.0),
+            "static_load_t": float(c["static_load_N"] / g / 1000.0),
+            "hook_load_mean_t": float(c["hook_load_mean_N"] / g / 1000.0),
+            "plc_load_mean_t": float(c["plc_load_mean_N"] / g / 1000.0),
             "errors": errors.get(crane, {}),
         }
-        fl = result.estimator.friction(crane)
+        fl = est.friction(crane)
         summary["cranes"][crane]["friction"] = {
             "mu_kin": fl.mu_kin, "mu_stat": fl.mu_stat, "scale": fl.scale,
             "scale_sigma_percent": 100.0 * fl.log_sigma, "state": fl.state,
             "operations": fl.operations, "load_changes": fl.load_changes}
-    if "receive_time_stamped" in full.meta:  # read through the adapters (--topics)
-        summary["inputs"] = {"receive_time_stamped": full.meta["receive_time_stamped"],
+    if "receive_time_stamped" in meta:  # read through the adapters (--topics)
+        summary["inputs"] = {"receive_time_stamped": meta["receive_time_stamped"],
                              "adapter_issues": {t: {"count": n, "last": text} for t, (n, text)
-                                                in full.meta["adapter_issues"].items()}}
-    _write_outputs(args, result, rec.t0_ns, truth, g)
+                                                in meta["adapter_issues"].items()}}
     if args.params_out is not None:
         from hoist_estimator.estimation.crane_parameters import save_parameters
 
-        save_parameters(args.params_out, result.estimator.learned_parameters("replay"))
+        save_parameters(args.params_out, est.learned_parameters("replay"))
         summary["params_out"] = str(args.params_out)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
@@ -219,58 +198,186 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _nanmean(x):
-    import numpy as np
-    x = x[np.isfinite(x)]
-    return float(x.mean()) if x.size else float("nan")
+@dataclass
+class _Run:
+    """What :func:`_replay_bag` ran: the estimator after it, the summary
+    (:class:`~hoist_estimator.estimation.replay.StreamSummary`), the bag's duration (its last
+    pin stamp) and the wall time [s], the sample stream's ``meta`` and the alarms."""
+
+    est: object
+    sums: object
+    duration_s: float
+    wall_s: float
+    meta: dict
+    alarms: list
 
 
-def _write_outputs(args: argparse.Namespace, result, t0_ns: int, truth, g: float) -> None:
-    """The figure into a marked temporary file first, then the bag (atomic), then the figure
-    renamed into place: a failure of either leaves neither written."""
+#: Points of the --plot figure's series (at least; decimated by halves above twice this).
+PLOT_POINTS = 20000
+
+
+def _replay_bag(args: argparse.Namespace, cfg, cranes, tmap, learned) -> _Run:
+    """The bag through the estimator as it is read, the outputs written as they come.
+
+    Memory does not grow with the bag: the samples are read in stamp order as they are
+    needed (:class:`~hoist_estimator.io.recording_bag.SampleStream`), the estimates and alarms
+    go to the --out bag in time order as they are made (:class:`_EstimatesOut`), and the
+    summary, the errors against the truth and the figure's decimated series are summed up
+    as they come (:class:`~hoist_estimator.estimation.replay.StreamSummary`). The checks of
+    :mod:`~hoist_estimator.cli._checks` run on running counts and decide at the end, before
+    any output is in place: the figure into a marked temporary file, the bag (built in its
+    own staging folder, :class:`~hoist_estimator.io.bags.BagWriter`) closed, then the figure
+    renamed into place; a failure anywhere leaves neither written.
+    """
+    import contextlib
     import os
+    import time
     from pathlib import Path
 
-    from hoist_estimator.io.outputs import make_staging, remove_staging
-
+    from hoist_estimator.cli._checks import RunningChecks
     from hoist_estimator.errors import InputError
+    from hoist_estimator.estimation.coupled_plant import make_plant
+    from hoist_estimator.estimation.records import PinSample
+    from hoist_estimator.estimation.replay import StreamSummary, replay_stream
+    from hoist_estimator.io.bags import open_bag
+    from hoist_estimator.io.outputs import make_staging, remove_staging
+    from hoist_estimator.io.recording_bag import SampleStream, TruthPoint
+
+    stream = SampleStream(args.bag, include_truth=True, topics=tmap)
+    checks = RunningChecks()
+    model_cranes = [c for c in cfg.cranes if c in cranes]  # the model's order is the config's
+    sums = StreamSummary(model_cranes, series_cap=PLOT_POINTS if args.plot else None,
+                         truth_cranes=stream.truth_cranes)
+    alarms: list = []
+    last_pin = [0.0]
+    tty = sys.stderr.isatty() and not args.json
+    span = max(open_bag(args.bag, verify=False).duration_s, 1e-9) if tty else 1.0
+
+    def samples():
+        for x in stream:
+            if isinstance(x, TruthPoint):   # the estimator never sees /truth
+                sums.add_truth(*x)
+                continue
+            checks.observe(x)
+            if isinstance(x, PinSample) and x.t_s > last_pin[0]:
+                last_pin[0] = x.t_s
+            yield x
+
+    def progress(t_s: float) -> None:
+        if tty:
+            print(f"\r  replaying {100 * min(t_s / span, 1.0):5.1f} %", end="",
+                  file=sys.stderr, flush=True)
 
     staging = None
+    if args.plot:   # its folder first: a figure that cannot be written stops the run at once
+        target = Path(args.plot)
+        try:
+            staging = make_staging(target.parent, target.name, ".plot")
+        except OSError as err:
+            raise InputError(f"--plot {args.plot}: cannot write it "
+                             f"({err.strerror or err})") from None
     try:
-        if args.plot:
-            target = Path(args.plot)
+        with contextlib.ExitStack() as stack:
+            out = None
+            if args.out:
+                out = stack.enter_context(_EstimatesOut(args.out, model_cranes, args.overwrite))
+
+            def on_output(o) -> None:
+                sums.add_output(o)
+                alarms.extend(o.alarms)
+                if out is not None:
+                    out.add(o, stream.t0_ns)
+
+            t0 = time.perf_counter()
             try:
-                staging = make_staging(target.parent, target.name, ".plot")
-                _plot(staging / target.name, result, truth, g)
-            except OSError as err:
-                raise InputError(f"--plot {args.plot}: cannot write it "
-                                 f"({err.strerror or err})") from None
-        if args.out:
-            _write_estimates(args.out, result, t0_ns, args.overwrite)
+                plant = make_plant(cfg, model_cranes, args.plant)
+                est = replay_stream(cfg, samples(), plant=plant, learned=learned,
+                                    on_output=on_output, progress=progress)
+            except InputError:
+                raise
+            except Exception:
+                # a bag the checks refuse is reported as such, not by what it did to the model
+                checks.finish(cfg, cranes, args.bag, args.cranes is not None)
+                raise
+            wall = time.perf_counter() - t0
+            if tty:
+                print(file=sys.stderr)
+            checks.finish(cfg, cranes, args.bag, args.cranes is not None)
+            sums.finish()
+            if out is not None:
+                out.flush(stream.t0_ns)
+            if args.plot:
+                try:
+                    _plot(staging / Path(args.plot).name, sums, cfg.gravity_m_per_s2)
+                except OSError as err:
+                    raise InputError(f"--plot {args.plot}: cannot write it "
+                                     f"({err.strerror or err})") from None
+    except BaseException:
+        remove_staging(staging)
+        raise
+    try:
         if staging is not None:
             os.replace(staging / Path(args.plot).name, args.plot)
     finally:
         remove_staging(staging)
+    return _Run(est, sums, last_pin[0], wall, stream.meta, alarms)
 
 
-def _write_estimates(path: str, result, t0_ns: int, overwrite: bool) -> None:
-    from hoist_estimator.io.bags import BagWriter
-    from hoist_estimator.io.typestore import build_typestore, make_message
+class _EstimatesOut:
+    """The --out bag: each crane's estimates (``/crane/<c>/hook_load``) and the alarms
+    (``/crane/<c>/alarm``) written as they come, in time order (estimates before alarms at
+    one time, the cranes in the model's order, the alarms in theirs), each topic's stamps
+    strictly increasing. Items wait until no later output can come before them: a tick's
+    estimates and alarms are never earlier than the last estimate."""
 
-    ts = build_typestore()
-    items = []
-    for crane, recs in result.records.items():
-        for e in recs:
-            items.append((e.t_s, 0, crane, e))
-    for a in result.alarms:
-        items.append((a.t_s, 1, a.crane, a))
-    items.sort(key=lambda x: (x[0], x[1]))
-    with BagWriter(path, storage="mcap", typestore=ts, overwrite=overwrite) as bag:
-        for crane in result.records:
+    def __init__(self, path: str, cranes, overwrite: bool) -> None:
+        from hoist_estimator.io.bags import BagWriter
+        from hoist_estimator.io.typestore import build_typestore
+
+        self._ts = build_typestore()
+        self._bag = BagWriter(path, storage="mcap", typestore=self._ts, overwrite=overwrite)
+        self._cranes = {c: i for i, c in enumerate(cranes)}
+        self._heap: list = []
+        self._seq = 0
+        self._last: dict = {}
+        self._newest = float("-inf")
+
+    def __enter__(self) -> _EstimatesOut:
+        bag = self._bag.__enter__()
+        for crane in self._cranes:
             bag.add_topic(f"/crane/{crane}/hook_load", "HookLoadEstimate", qos="reliable")
             bag.add_topic(f"/crane/{crane}/alarm", "HookLoadAlarm", qos="transient_local")
-        last = {}
-        for t, kind, crane, item in items:
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        return self._bag.__exit__(*exc)
+
+    def add(self, out, t0_ns: int) -> None:
+        """Queue one process() output; write what can no longer be preceded."""
+        import heapq
+
+        for e in out.estimates:
+            heapq.heappush(self._heap, (e.t_s, 0, self._cranes.get(e.crane, 0), self._seq,
+                                        e.crane, e))
+            self._seq += 1
+            self._newest = max(self._newest, e.t_s)
+        for a in out.alarms:
+            heapq.heappush(self._heap, (a.t_s, 1, 0, self._seq, a.crane, a))
+            self._seq += 1
+        self._write(t0_ns, self._newest)
+
+    def flush(self, t0_ns: int) -> None:
+        """Write everything queued (after the replay)."""
+        self._write(t0_ns, float("inf"))
+
+    def _write(self, t0_ns: int, before: float) -> None:
+        import heapq
+
+        from hoist_estimator.io.typestore import make_message
+
+        ts, bag, last = self._ts, self._bag, self._last
+        while self._heap and (self._heap[0][0] < before or before == float("inf")):
+            t, kind, _, _, crane, item = heapq.heappop(self._heap)
             ns = t0_ns + int(round(t * 1e9))
             key = (kind, crane)
             ns = max(ns, last.get(key, ns - 1) + 1)
@@ -323,22 +430,19 @@ def _print(summary: dict) -> None:
         print(f"    t={a['t_s']:8.1f} s {a['crane']} {a['code']} level {a['level']}: {a['message']}")
 
 
-def _plot(path: str, result, truth, g: float) -> None:
+def _plot(path: str, sums, g: float) -> None:
+    """The figure of the lift from the summary's decimated series (``PLOT_POINTS``)."""
     from hoist_estimator.io.figures import pyplot, save_figure
 
     plt = pyplot()
 
-    cranes = list(result.estimates)
+    cranes = list(sums.cranes)
     fig, axes = plt.subplots(len(cranes), 1, figsize=(12, 3.6 * len(cranes)), squeeze=False)
     for ax, crane in zip(axes[:, 0], cranes):
-        e = result.estimates[crane]
+        e, truth = sums.series(crane)
         t = e["t_s"]
         if truth is not None:
-            try:
-                tr = truth.truth_of(crane)
-                ax.plot(tr.t_s, tr.hook_load_N / g / 1e3, color="k", lw=1.2, label="true hook load")
-            except KeyError:
-                pass
+            ax.plot(truth[0], truth[1] / g / 1e3, color="k", lw=1.2, label="true hook load")
         ax.plot(t, e["plc_load_N"] / g / 1e3, color="tab:red", lw=0.8, alpha=0.8,
                 label="PLC reading (constant C_f)")
         ax.plot(t, e["hook_load_N"] / g / 1e3, color="tab:blue", lw=0.9, label="estimate")

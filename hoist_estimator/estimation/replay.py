@@ -4,26 +4,35 @@ The same :class:`~hoist_estimator.estimation.estimator.Estimator` code path as t
 (samples pushed one by one, processed as they become ready), so offline and live runs of the
 same messages agree. Errors against the simulator's truth are computed here for tests and
 reports; the estimator itself never sees the truth.
+
+:func:`replay` runs a :class:`~hoist_estimator.simulation.recording.Recording` held in memory
+and keeps every estimate; :func:`replay_stream` runs any iterable of samples (e.g. a bag read
+as it goes, :class:`~hoist_estimator.io.recording_bag.SampleStream`) and hands each output to
+a callback, and :class:`StreamSummary` sums up what the ``replay`` command reports (the
+loads, the errors against the truth, a decimated series for a figure) in memory that does
+not grow with the bag.
 """
 from __future__ import annotations
 
 import heapq
-from collections.abc import Callable, Iterator
+import math
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from hoist_estimator.estimation.crane_parameters import CraneParameters
-from hoist_estimator.estimation.estimator import (Estimator, EstimatorSettings,
-                                                  HookLoadEstimateRecord)
+from hoist_estimator.estimation.estimator import (Estimator, EstimatorOutput,
+                                                  EstimatorSettings, HookLoadEstimateRecord)
 from hoist_estimator.estimation.plant import Plant
 from hoist_estimator.estimation.records import (AlarmEvent, CraneStateSample, MruSample,
                                                 PinSample)
 from hoist_estimator.io.config import Config
 from hoist_estimator.simulation.recording import Recording
 
-__all__ = ["recording_samples", "ReplayResult", "replay", "truth_errors",
-           "static_errors_after_operations"]
+__all__ = ["recording_samples", "ReplayResult", "replay", "replay_stream", "StreamSummary",
+           "truth_errors", "static_errors_after_operations"]
 
 
 def _mru_samples(m) -> Iterator[MruSample]:
@@ -99,23 +108,19 @@ def replay(cfg: Config, rec: Recording, *, plant: Plant | None = None,
     if plant is None:
         from hoist_estimator.estimation.coupled_plant import make_plant
         plant = make_plant(cfg, cranes)
-    est = Estimator(cfg, plant, settings, learned)
-    result = ReplayResult(records={c: [] for c in est.plant.cranes}, estimator=est)
+    result = ReplayResult(records={c: [] for c in plant.cranes})
     t_end = max([p.t_s[-1] for p in rec.pins if p.t_s.size] + [1e-9])
-    n = 0
-    for sample in recording_samples(rec):
-        est.push(sample)
-        out = est.process()
+
+    def collect(out: EstimatorOutput) -> None:
         for e in out.estimates:
             result.records[e.crane].append(e)
         result.alarms += out.alarms
-        n += 1
-        if progress is not None and n % 2000 == 0:
-            progress(min(sample.t_s / t_end, 1.0))
-    out = est.process(flush=True)
-    for e in out.estimates:
-        result.records[e.crane].append(e)
-    result.alarms += out.alarms
+
+    est = replay_stream(cfg, recording_samples(rec), plant=plant, settings=settings,
+                        learned=learned, on_output=collect,
+                        progress=None if progress is None else
+                        (lambda t_s: progress(min(t_s / t_end, 1.0))))
+    result.estimator = est
     result.ticks = est.ticks
     for crane, recs in result.records.items():
         arrays = {}
@@ -128,6 +133,254 @@ def replay(cfg: Config, rec: Recording, *, plant: Plant | None = None,
     if progress is not None:
         progress(1.0)
     return result
+
+
+def replay_stream(cfg: Config, samples: Iterable[MruSample | PinSample | CraneStateSample], *,
+                  plant: Plant, settings: EstimatorSettings = EstimatorSettings(),
+                  learned: CraneParameters | None = None,
+                  on_output: Callable[[EstimatorOutput], None] | None = None,
+                  progress: Callable[[float], None] | None = None) -> Estimator:
+    """Run the estimator over samples in stamp order, each pushed and processed as the live
+    node does, the rest flushed at the end; returns the estimator after the run.
+
+    Parameters
+    ----------
+    cfg : Config
+    samples : iterable of MruSample, PinSample, CraneStateSample
+    plant : Plant
+    settings : EstimatorSettings
+    learned : CraneParameters, optional
+    on_output : callable(EstimatorOutput), optional
+        Called with what each sample's processing produced (and the final flush's).
+    progress : callable(t_s), optional
+        Called every 2000 samples with the current sample's stamp [s].
+    """
+    est = Estimator(cfg, plant, settings, learned)
+    n = 0
+    for sample in samples:
+        est.push(sample)
+        out = est.process()
+        if on_output is not None and (out.estimates or out.alarms or out.issues):
+            on_output(out)
+        n += 1
+        if progress is not None and n % 2000 == 0:
+            progress(sample.t_s)
+    out = est.process(flush=True)
+    if on_output is not None:
+        on_output(out)
+    return est
+
+
+class _Decimated:
+    """At most ``2 cap`` rows of a series, every ``stride``-th (doubled when full)."""
+
+    def __init__(self, cap: int) -> None:
+        self.cap = cap
+        self.stride = 1
+        self._n = 0
+        self.rows: list[tuple[float, ...]] = []
+
+    def add(self, row: tuple[float, ...]) -> None:
+        if self._n % self.stride == 0:
+            self.rows.append(row)
+            if len(self.rows) >= 2 * self.cap:
+                self.rows = self.rows[::2]
+                self.stride *= 2
+        self._n += 1
+
+    def arrays(self, n: int) -> list[np.ndarray]:
+        a = np.array(self.rows, dtype=float).reshape(-1, n)
+        return [a[:, k] for k in range(n)]
+
+
+class _Moments:
+    """Count, mean and sum of squared deviations of a series, one value at a time (Welford)."""
+
+    __slots__ = ("n", "mean", "m2")
+
+    def __init__(self) -> None:
+        self.n, self.mean, self.m2 = 0, 0.0, 0.0
+
+    def add(self, x: float) -> None:
+        self.n += 1
+        d = x - self.mean
+        self.mean += d / self.n
+        self.m2 += d * (x - self.mean)
+
+    @property
+    def std(self) -> float:
+        return math.sqrt(self.m2 / self.n) if self.n else float("nan")
+
+
+class _CraneSums:
+    """What the summary needs of one crane's estimates, and its errors against the truth."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.hook_sum = 0.0
+        self.plc_sum, self.plc_n = 0.0, 0
+        self.static_last = float("nan")
+        self.t_first = None
+        self.pending: deque = deque()    # (t, hook, plc, static) waiting for the truth
+        self.truth: deque = deque()      # (t, hook, static) around them
+        self.truth_seen = False
+        self.err_n = 0
+        self.e_h2 = self.e_p2 = self.e_s2 = self.s_true_sum = 0.0
+        self.dyn_est, self.dyn_true = _Moments(), _Moments()
+
+
+class StreamSummary:
+    """The ``replay`` command's summary of a replay, summed up as the estimates come.
+
+    Per crane: the number of estimates, the mean hook load, the mean of the finite PLC-style
+    readings, the last static load; with the truth (:meth:`add_truth`, in stamp order per
+    crane) the errors :func:`truth_errors` computes over a whole result (the same
+    definitions; the sums are taken one estimate after the other, so they can differ from
+    numpy's pairwise sums in the last digits); with ``series_cap`` a decimated copy of the
+    estimates and of the truth for a figure (at most ``2 series_cap`` points each). Memory
+    does not grow with the bag.
+
+    Parameters
+    ----------
+    cranes : sequence of str
+    series_cap : int, optional
+        Keep a decimated series of this many points (at least) for a figure; None: none.
+    truth_cranes : collection of str, optional
+        The cranes whose truth the stream holds (default: all); the others' estimates are
+        not kept for it.
+    """
+
+    _BATCH = 256
+
+    def __init__(self, cranes, series_cap: int | None = None, truth_cranes=None) -> None:
+        self.cranes = list(cranes)
+        self._c = {c: _CraneSums() for c in self.cranes}
+        # estimates wait for the truth only where it comes (all cranes when not said)
+        self._truth = set(self.cranes if truth_cranes is None else truth_cranes)
+        self._series = ({c: (_Decimated(series_cap), _Decimated(series_cap))
+                         for c in self.cranes} if series_cap else None)
+
+    def add_output(self, out: EstimatorOutput) -> None:
+        """Take the estimates of one :meth:`Estimator.process` output."""
+        for e in out.estimates:
+            c = self._c.get(e.crane)
+            if c is None:
+                continue
+            c.n += 1
+            c.hook_sum += e.hook_load_N
+            if math.isfinite(e.plc_load_N):
+                c.plc_sum += e.plc_load_N
+                c.plc_n += 1
+            c.static_last = e.static_load_N
+            if c.t_first is None:
+                c.t_first = e.t_s
+            if e.crane in self._truth:
+                c.pending.append((e.t_s, e.hook_load_N, e.plc_load_N, e.static_load_N))
+            if self._series is not None:
+                self._series[e.crane][0].add((e.t_s, e.plc_load_N, e.hook_load_N,
+                                              e.static_load_N))
+            if len(c.pending) >= self._BATCH:
+                self._resolve(c, final=False)
+
+    def add_truth(self, t_s: float, crane: str, hook_load_N: float,
+                  static_load_N: float) -> None:
+        """One truth sample of ``crane`` (stamp order per crane)."""
+        c = self._c.get(crane)
+        if c is None:
+            return
+        c.truth_seen = True
+        c.truth.append((t_s, hook_load_N, static_load_N))
+        if self._series is not None:
+            self._series[crane][1].add((t_s, hook_load_N))
+        if len(c.truth) >= 4 * self._BATCH:
+            self._resolve(c, final=False)
+
+    def _resolve(self, c: _CraneSums, final: bool) -> None:
+        """Errors of the pending estimates whose truth is bracketed (all with ``final``)."""
+        if not c.truth or not c.pending:
+            if final:
+                c.pending.clear()
+            else:   # no estimate waits: the truth of the last seconds is all one can need
+                while len(c.truth) > 1 and c.truth[1][0] <= c.truth[-1][0] - 10.0:
+                    c.truth.popleft()
+            return
+        tt = np.array([x[0] for x in c.truth])
+        last = tt[-1]
+        k = len(c.pending) if final else 0
+        if not final:
+            while k < len(c.pending) and c.pending[k][0] < last:
+                k += 1
+        if k == 0:
+            return
+        est = np.array([c.pending.popleft() for _ in range(k)])
+        t = est[:, 0]
+        h_true = np.interp(t, tt, np.array([x[1] for x in c.truth]))
+        s_true = np.interp(t, tt, np.array([x[2] for x in c.truth]))
+        keep = (t >= c.t_first + 10.0) & np.isfinite(est[:, 2])
+        for j in np.flatnonzero(keep).tolist():
+            h, s = float(h_true[j]), float(s_true[j])
+            e_h = est[j, 1] - h
+            e_p = est[j, 2] - h
+            e_s = est[j, 3] - s
+            c.err_n += 1
+            c.e_h2 += e_h * e_h
+            c.e_p2 += e_p * e_p
+            c.e_s2 += e_s * e_s
+            c.s_true_sum += s
+            c.dyn_est.add(float(est[j, 1] - est[j, 3]))
+            c.dyn_true.add(h - s)
+        # keep the truth from the last sample at or before the next pending estimate on
+        nxt = c.pending[0][0] if c.pending else t[-1]
+        while len(c.truth) > 1 and c.truth[1][0] <= nxt:
+            c.truth.popleft()
+
+    def finish(self) -> None:
+        """Resolve what waits for the truth (the truth is complete)."""
+        for c in self._c.values():
+            self._resolve(c, final=True)
+
+    def crane_summary(self, crane: str) -> dict[str, float] | None:
+        """``n``, ``hook_load_mean_N``, ``plc_load_mean_N`` (NaN without a finite reading),
+        ``static_load_N`` (the last) of a crane's estimates; None without estimates."""
+        c = self._c[crane]
+        if not c.n:
+            return None
+        return {"n": c.n, "hook_load_mean_N": c.hook_sum / c.n,
+                "plc_load_mean_N": c.plc_sum / c.plc_n if c.plc_n else float("nan"),
+                "static_load_N": c.static_last}
+
+    def errors(self) -> dict[str, dict[str, float]]:
+        """:func:`truth_errors` of the cranes with truth and estimates (call :meth:`finish`
+        first)."""
+        out = {}
+        for crane, c in self._c.items():
+            if not c.truth_seen or not c.n:
+                continue
+            n = c.err_n
+            nan = float("nan")
+            rms_h = math.sqrt(c.e_h2 / n) if n else nan
+            rms_p = math.sqrt(c.e_p2 / n) if n else nan
+            mean_load = c.s_true_sum / n if n else nan
+            sd_true = c.dyn_true.std
+            out[crane] = {
+                "hook_load_rms_N": rms_h,
+                "plc_load_rms_N": rms_p,
+                "static_load_rms_N": math.sqrt(c.e_s2 / n) if n else nan,
+                "hook_load_rms_percent": 100.0 * rms_h / mean_load,
+                "plc_load_rms_percent": 100.0 * rms_p / mean_load,
+                "dynamic_std_ratio": c.dyn_est.std / sd_true if sd_true > 0 else nan,
+            }
+        return out
+
+    def series(self, crane: str) -> tuple[dict[str, np.ndarray], tuple[np.ndarray, np.ndarray]
+                                          | None]:
+        """The decimated estimates (``t_s``, ``plc_load_N``, ``hook_load_N``,
+        ``static_load_N``) and truth (``t_s``, ``hook_load_N``, or None) of a crane."""
+        est, truth = self._series[crane]
+        t, plc, hook, static = est.arrays(4)
+        tr = truth.arrays(2) if truth.rows else None
+        return ({"t_s": t, "plc_load_N": plc, "hook_load_N": hook, "static_load_N": static},
+                None if tr is None else (tr[0], tr[1]))
 
 
 def truth_errors(result: ReplayResult, rec: Recording) -> dict[str, dict[str, float]]:

@@ -14,11 +14,12 @@ import os
 import re
 from collections import defaultdict
 from collections.abc import Callable, Iterator
+from typing import NamedTuple
 
 import numpy as np
 
 from hoist_estimator.errors import BagError
-from hoist_estimator.estimation.records import MruSample, PinSample
+from hoist_estimator.estimation.records import CraneStateSample, MruSample, PinSample
 from hoist_estimator.io.bags import BagWriter, open_bag, read_messages
 from hoist_estimator.io.topic_map import TopicMap, bag_topic
 from hoist_estimator.io.typestore import build_typestore, make_message
@@ -27,7 +28,7 @@ from hoist_estimator.simulation.recording import (CraneStateStream, MruStream, P
 
 __all__ = ["MRU_TOPIC", "STANDARD_TOPICS", "pin_topic", "state_topic", "truth_topic",
            "load_cell_topic", "joint_state_topic", "winch_joint_names", "write_recording",
-           "read_recording"]
+           "read_recording", "TruthPoint", "SampleStream", "REORDER_WINDOW_S"]
 
 MRU_TOPIC = "/mru/motion"
 _PIN_RE = re.compile(r"^/crane/([a-z][a-z0-9_]*)/load_pin$")
@@ -297,32 +298,10 @@ def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
     BagError
         Unreadable bag, or no sensor topic in it.
     """
-    info = open_bag(path)
-    tmap = topics if topics is not None else TopicMap()
-    mapped = set(tmap.mapped_cranes())
-    mru_own = tmap.own_mru_topic()
-    mru_topic = bag_topic(mru_own) if mru_own is not None else None
-    own_pins = {bag_topic(t): c for c in mapped if (t := tmap.own_pin_topic(c))}
-    own_states = {bag_topic(t): c for c in mapped if (t := tmap.own_state_topic(c))}
-    adapters = {bag_topic(a.topic): a for a in tmap.adapters()}
-
-    def pin_crane(t):
-        m = _PIN_RE.match(t)
-        return own_pins.get(t) or (m.group(1) if m and m.group(1) not in mapped else None)
-
-    def state_crane(t):
-        m = _STATE_RE.match(t)
-        return own_states.get(t) or (m.group(1) if m and m.group(1) not in mapped else None)
-
-    topics = [t for t in info.topics if t == mru_topic or pin_crane(t) or state_crane(t)
-              or t in adapters or (include_truth and _TRUTH_RE.match(t))]
-    if not any(t == mru_topic or pin_crane(t) or t in adapters for t in topics):
-        wanted = [x for x in [mru_topic, *own_pins, *adapters] if x] or [
-            "/mru/motion", "/crane/<c>/load_pin"]
-        raise BagError(f"{path}: no sensor topics ({', '.join(wanted)}"
-                       + (f", topic map {tmap.source}" if tmap.source else "")
-                       + f") in the bag; it has {', '.join(sorted(info.topics)) or 'none'}")
+    tmap, adapters, pin_crane, state_crane, mru_topic, topics = _plan(path, include_truth,
+                                                                       topics)
     mru: dict[str, list] = defaultdict(list)
+
     pins: dict[tuple[str, int], list] = defaultdict(list)
     states: dict[str, list] = defaultdict(list)
     truth: dict[str, list] = defaultdict(list)
@@ -400,6 +379,201 @@ def read_recording(path: str | os.PathLike[str], *, include_truth: bool = False,
             np.array([r[2] for r in rows])[keep], np.array([r[3] for r in rows])[keep],
             np.array([r[4] for r in rows])[keep], np.array([r[5] for r in rows])[keep]))
     return rec
+
+
+def _plan(path, include_truth: bool, topics: TopicMap | None):
+    """What to read from a bag and how (:func:`read_recording`, :class:`SampleStream`): the
+    topic map, the adapters by bag topic, the pin and state topics' cranes (functions of the
+    topic), the MRU topic and the topics to read. Raises BagError without a sensor topic."""
+    info = open_bag(path)
+    tmap = topics if topics is not None else TopicMap()
+    mapped = set(tmap.mapped_cranes())
+    mru_own = tmap.own_mru_topic()
+    mru_topic = bag_topic(mru_own) if mru_own is not None else None
+    own_pins = {bag_topic(t): c for c in mapped if (t := tmap.own_pin_topic(c))}
+    own_states = {bag_topic(t): c for c in mapped if (t := tmap.own_state_topic(c))}
+    adapters = {bag_topic(a.topic): a for a in tmap.adapters()}
+
+    def pin_crane(t):
+        m = _PIN_RE.match(t)
+        return own_pins.get(t) or (m.group(1) if m and m.group(1) not in mapped else None)
+
+    def state_crane(t):
+        m = _STATE_RE.match(t)
+        return own_states.get(t) or (m.group(1) if m and m.group(1) not in mapped else None)
+
+    read = [t for t in info.topics if t == mru_topic or pin_crane(t) or state_crane(t)
+            or t in adapters or (include_truth and _TRUTH_RE.match(t))]
+    if not any(t == mru_topic or pin_crane(t) or t in adapters for t in read):
+        wanted = [x for x in [mru_topic, *own_pins, *adapters] if x] or [
+            "/mru/motion", "/crane/<c>/load_pin"]
+        raise BagError(f"{path}: no sensor topics ({', '.join(wanted)}"
+                       + (f", topic map {tmap.source}" if tmap.source else "")
+                       + f") in the bag; it has {', '.join(sorted(info.topics)) or 'none'}")
+    return tmap, adapters, pin_crane, state_crane, mru_topic, read
+
+
+#: How long after its stamp a message may be logged in a bag for :class:`SampleStream` to
+#: put it in its place among the others [s].
+REORDER_WINDOW_S = 120.0
+
+_MRU_FIELDS = ("heave", "roll", "pitch", "heave_rate", "roll_rate", "pitch_rate",
+               "heave_accel", "roll_accel", "pitch_accel")
+
+
+class TruthPoint(NamedTuple):
+    """One sample of the simulator's truth of a crane (``/truth/crane/<c>/hook_load``)."""
+
+    t_s: float
+    crane: str
+    hook_load_N: float
+    static_load_N: float
+
+
+class SampleStream:
+    """A bag's sensor samples in stamp order, read and decoded as they are needed.
+
+    Iterating yields the estimator's inputs (:class:`MruSample`, :class:`PinSample`,
+    :class:`CraneStateSample`; with ``include_truth`` also :class:`TruthPoint`) in the order
+    of :func:`~hoist_estimator.estimation.replay.recording_samples` over
+    :func:`read_recording` of the same arguments: by stamp, equal stamps by stream (the MRU,
+    the pins by crane and sensor id, the crane states by crane) and then by their order in
+    the bag, times in float seconds since ``t0_ns`` (the whole second of the first sensor
+    stamp). Memory stays flat: the bag is read in its (log-time) order and only the last
+    ``reorder_window_s`` of it is held to put each sample in its stamp's place.
+
+    That order is exact for every message logged at most ``reorder_window_s`` after its own
+    stamp (stamps ahead of the log time are always placed); a message logged later than that
+    is passed on when it is read (the estimator drops it as late, as the live node would),
+    and counted in :attr:`out_of_window`. A crane state's payouts and speeds are passed as
+    they are (:func:`read_recording` pads a stream's shorter ones to its longest).
+
+    Parameters
+    ----------
+    path, include_truth, start_s, topics
+        As :func:`read_recording`.
+    reorder_window_s : float
+        See above [s].
+
+    Attributes (after the iteration)
+    ----------
+    t0_ns : int or None
+        The epoch of the float times [ns].
+    meta : dict
+        ``source``; with a topic map's adapters ``receive_time_stamped`` and
+        ``adapter_issues`` as :func:`read_recording`.
+    out_of_window : int
+    max_held : int
+        The most samples held at once (about ``reorder_window_s`` of the bag's).
+
+    Raises
+    ------
+    BagError
+        On construction: an unreadable bag, no sensor topic. While iterating: the read
+        errors of :func:`~hoist_estimator.io.bags.read_messages`; at the end, no sensor
+        sample in the sensor topics.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, include_truth: bool = False,
+                 start_s: float | None = None, topics: TopicMap | None = None,
+                 reorder_window_s: float = REORDER_WINDOW_S) -> None:
+        self.path = path
+        self._plan = _plan(path, include_truth, topics)
+        self._cut = -np.inf if start_s is None else float(start_s)
+        self._window_ns = int(round(float(reorder_window_s) * 1e9))
+        self.t0_ns: int | None = None
+        self.meta: dict = {"source": str(path)}
+        self.out_of_window = 0
+        self.max_held = 0
+        #: The cranes of the truth topics read (``include_truth``).
+        self.truth_cranes = sorted(m.group(1) for t in self._plan[5]
+                                   if (m := _TRUTH_RE.match(t)))
+
+    def _items(self, topic: str, log_ns: int, msg) -> Iterator[tuple[int, tuple, tuple]]:
+        """(stamp_ns, stream key, values) of one message (several for an adapter)."""
+        tmap, adapters, pin_crane, state_crane, mru_topic, _ = self._plan
+        if topic in adapters:
+            for a in adapters[topic].convert(msg, log_ns):
+                x = a.sample
+                if isinstance(x, MruSample):
+                    yield a.t_ns, (0,), (x.heave_m, x.roll_rad, x.pitch_rad, x.heave_rate,
+                                         x.roll_rate, x.pitch_rate, x.heave_accel,
+                                         x.roll_accel, x.pitch_accel)
+                elif isinstance(x, PinSample):
+                    yield a.t_ns, (1, x.crane, x.sensor_id), (x.pin_force_N,)
+                else:
+                    yield a.t_ns, (2, x.crane), (x.boom_angle_rad, x.slew_angle_rad,
+                                                 x.hoist_length_m, x.winch_payout_m,
+                                                 x.winch_speed_m_s)
+            return
+        st = msg.header.stamp
+        tn = int(st.sec) * 1_000_000_000 + int(st.nanosec)
+        if topic == mru_topic:
+            yield tn, (0,), tuple(getattr(msg, f) for f in _MRU_FIELDS)
+        elif (c := pin_crane(topic)):
+            yield tn, (1, msg.crane or c, int(msg.sensor_id)), (msg.pin_force,)
+        elif (c := state_crane(topic)):
+            yield tn, (2, msg.crane or c), (msg.boom_angle, msg.slew_angle, msg.hoist_length,
+                                            msg.winch_payout, msg.winch_speed)
+        elif (m := _TRUTH_RE.match(topic)):
+            yield tn, (3, msg.crane or m.group(1)), (msg.hook_load, msg.static_load)
+
+    def _sample(self, stamp_ns: int, key: tuple, v: tuple):
+        t = (stamp_ns - self.t0_ns) / 1e9
+        if key[0] == 0:
+            return MruSample(t, *(float(x) for x in v))
+        if key[0] == 1:
+            return PinSample(t, key[1], key[2], float(v[0]))
+        if key[0] == 2:
+            return CraneStateSample(t, key[1], float(v[0]), float(v[1]), float(v[2]),
+                                    tuple(float(x) for x in v[3]),
+                                    tuple(float(x) for x in v[4]))
+        return TruthPoint(t, key[1], float(v[0]), float(v[1]))
+
+    def __iter__(self) -> Iterator[MruSample | PinSample | CraneStateSample | TruthPoint]:
+        tmap, adapters, _, _, _, topics = self._plan
+        heap: list = []
+        firsts: dict[tuple, int] = {}
+        seq = 0
+        released = None
+        cut = self._cut
+        for topic, log_ns, msg in read_messages(self.path, topics=topics):
+            for stamp_ns, key, values in self._items(topic, log_ns, msg):
+                if key[0] < 3 and key not in firsts:
+                    firsts[key] = stamp_ns
+                if released is not None and stamp_ns < released:
+                    self.out_of_window += 1
+                heapq.heappush(heap, (stamp_ns, key, seq, values))
+                seq += 1
+            if len(heap) > self.max_held:
+                self.max_held = len(heap)
+            bound = log_ns - self._window_ns
+            if heap and heap[0][0] < bound and firsts:
+                if self.t0_ns is None:
+                    # the whole second of the first stamp, as read_recording (and the node)
+                    self.t0_ns = (min(firsts.values()) // 1_000_000_000) * 1_000_000_000
+                while heap and heap[0][0] < bound:
+                    stamp_ns, key, _, values = heapq.heappop(heap)
+                    released = stamp_ns
+                    item = self._sample(stamp_ns, key, values)
+                    if item.t_s >= cut:
+                        yield item
+        if not firsts:
+            raise BagError(f"{self.path}: no sensor samples in the bag's sensor topics"
+                           + (f" (topic map {tmap.source})" if tmap.source else ""))
+        if self.t0_ns is None:
+            self.t0_ns = (min(firsts.values()) // 1_000_000_000) * 1_000_000_000
+        while heap:
+            stamp_ns, key, _, values = heapq.heappop(heap)
+            item = self._sample(stamp_ns, key, values)
+            if item.t_s >= cut:
+                yield item
+        if adapters:
+            self.meta["receive_time_stamped"] = {t: a.receive_stamped
+                                                 for t, a in adapters.items()
+                                                 if a.receive_stamped}
+            self.meta["adapter_issues"] = {t: (a.issues, a.last_issue)
+                                           for t, a in adapters.items() if a.issues}
 
 
 def _adapted(items, mru, pins, states) -> None:
