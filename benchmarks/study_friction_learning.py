@@ -1,15 +1,23 @@
 """Study: the estimator on cranes whose friction is not the config's (coupled model, waves).
 
 Random cases from the documented range: mu_kin and mu_stat each x0.4-2.5 of the config's
-(independently; mu_stat at least mu_kin), Hs 0.5-3 m, Tp 8-12 s, dual-lift ``crane_ops`` bags
-(hoists and lowers of 1 m per winch every 60 s) of 20-30 min, load 3000-10000 t. The truth
-runs the coupled model with those factors and load; the estimator runs on the default config
-(its friction, its load) and learns. Per case and crane it reports the learned friction, the
-static error 40 s after each operation from the fourth on, the hook-load RMS error after the
-first 300 s against plc_load and against an oracle constant C_f fitted on the whole record,
-the 2-sigma coverage from the start, and the alarms raised.
+(independently; mu_stat at least mu_kin), Hs 0.5-3 m, Tp 8-12 s, dual-lift bags of 20-30 min,
+load 3000-10000 t, ``crane_ops`` (free hanging, hoists and lowers of 1 m per winch every
+60 s) or with ``--scenarios crane_ops,full_lift`` either of them drawn per case (``full_lift``:
+the load on the barge, lift-off under a long hoist, free hanging with operations, set-down;
+its load within 5 % of the config's, the planned one). The truth runs the coupled model with those
+factors and load; the estimator runs on the default config (its friction, its load) and
+learns. Per case and crane it reports the learned friction, the static error 40 s after each
+operation from the fourth on, the hook-load RMS error after the first 300 s against plc_load
+and against an oracle constant C_f fitted on the whole record, the 2-sigma coverage from the
+start, and the alarms raised; an alarm the truth also calls for (DAF_EXCEEDED where the true
+hook load's amplification over the same window passes the design value, SLACK_WIRE where a
+true pin wire force falls below 1.2 x the slack limit within 2 s) is marked "(true)", any
+other is a false alarm.
 
     .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --jobs 2
+    .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --first-seed 6000 \
+        --scenarios crane_ops,full_lift --name friction_learning_full_lift
 
 Writes ``benchmarks/results/friction_learning.json`` and ``.md``.
 """
@@ -29,13 +37,36 @@ import numpy as np
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
-def draw(seed: int) -> dict:
+def draw(seed: int, scenarios: tuple[str, ...] = ("crane_ops",)) -> dict:
     rng = np.random.default_rng(seed)
-    return {"seed": seed, "k_kin": float(np.exp(rng.uniform(math.log(0.4), math.log(2.5)))),
+    case = {"seed": seed, "k_kin": float(np.exp(rng.uniform(math.log(0.4), math.log(2.5)))),
             "k_stat": float(np.exp(rng.uniform(math.log(0.4), math.log(2.5)))),
             "hs_m": float(rng.uniform(0.5, 3.0)), "tp_s": float(rng.uniform(8.0, 12.0)),
             "duration_s": float(rng.choice([1200.0, 1500.0, 1800.0])),
             "load_t": float(rng.uniform(3000.0, 10000.0))}
+    case["scenario"] = str(scenarios[int(rng.integers(len(scenarios)))])
+    if case["scenario"] != "crane_ops":
+        from hoist_estimator.io.config import load_config
+        cfg = load_config()
+        # the planned lift's load, as weighed: within 5 % of the config's
+        case["load_t"] = ((cfg.load.mass_t + cfg.load.rigging_mass_t)
+                          * float(rng.uniform(0.95, 1.05)))
+    return case
+
+
+def _true_alarm(a, tr, cfg) -> bool:
+    """Whether the truth calls for alarm event ``a`` too (see module docstring)."""
+    t = tr.t_s
+    if a.code == "DAF_EXCEEDED":
+        m = (t >= a.t_s - cfg.alarms.daf_window_s) & (t <= a.t_s)
+        ok = m & (tr.static_load_N > 0)
+        return bool(ok.any() and np.max(tr.hook_load_N[ok] / tr.static_load_N[ok])
+                    > cfg.alarms.daf_design - 0.02)
+    if a.code == "SLACK_WIRE":
+        m = np.abs(t - a.t_s) <= 2.0
+        return bool(m.any() and np.min(tr.pin_wire_force_N[m])
+                    < 1.2 * cfg.alarms.slack_min_tension_N)
+    return False
 
 
 def run_case(case: dict) -> dict:
@@ -50,7 +81,7 @@ def run_case(case: dict) -> dict:
     ms = max(f.mu_stat * case["k_stat"], mk)
     truth_cfg = dataclasses.replace(cfg, load=dataclasses.replace(
         cfg.load, mass_t=case["load_t"] - cfg.load.rigging_mass_t))
-    sc = LiftScenario("crane_ops", case["duration_s"], SeaState(case["hs_m"], case["tp_s"]),
+    sc = LiftScenario(case.get("scenario", "crane_ops"), case["duration_s"], SeaState(case["hs_m"], case["tp_s"]),
                       seed=case["seed"], friction=friction_parameters(cfg, mu_kin=mk, mu_stat=ms))
     t0 = time.perf_counter()
     rec, _ = simulate_lift(truth_cfg, sc)
@@ -82,7 +113,10 @@ def run_case(case: dict) -> dict:
             "oracle_cf_rms_percent": 100 * rms(a * raw[late] - block - h[late]) / mean_h,
             "coverage_2sigma": float(np.mean(np.abs(est["hook_load_N"][ok] - h[ok])
                                              <= 2 * est["hook_load_sigma_N"][ok])),
-            "alarms": sorted({a.code for a in res.alarms if a.level > 0 and a.crane == c}),
+            "alarms": sorted({a.code + (" (true)" if _true_alarm(a, tr, cfg) else "")
+                              for a in res.alarms if a.level > 0 and a.crane == c}),
+            "false_alarms": sum(1 for a in res.alarms if a.level > 0 and a.crane == c
+                                and not _true_alarm(a, tr, cfg)),
         }
     return out
 
@@ -94,7 +128,7 @@ def summarise(results: list[dict]) -> str:
         for c, v in r["cranes"].items():
             statics += v["static_errors_after_3"]
             rows.append(
-                f"| {r['seed']} | {c} | {r['k_kin']:.2f} | {r['k_stat']:.2f} | {r['hs_m']:.1f} | "
+                f"| {r['seed']} | {r.get('scenario', 'crane_ops')} | {c} | {r['k_kin']:.2f} | {r['k_stat']:.2f} | {r['hs_m']:.1f} | "
                 f"{r['load_t']:.0f} | {v['scale']:.3f} ({100 * v['mu_kin_error']:+.1f} %) | "
                 f"{100 * max(map(abs, v['static_errors_after_3']), default=0):.2f} | "
                 f"{v['estimate_rms_percent']:.2f} | {v['plc_rms_percent']:.2f} | "
@@ -103,14 +137,17 @@ def summarise(results: list[dict]) -> str:
             n_ok += (v["estimate_rms_percent"] * 5 <= v["plc_rms_percent"]
                      and v["estimate_rms_percent"] * 2 <= v["oracle_cf_rms_percent"])
     within = sum(abs(e) <= 0.005 for e in statics)
-    head = ("| seed | crane | mu_kin x | mu_stat x | Hs [m] | load [t] | learned x (error) | "
+    head = ("| seed | scenario | crane | mu_kin x | mu_stat x | Hs [m] | load [t] | learned x (error) | "
             "max static err after op 4+ [%] | est RMS [%] | plc RMS [%] | oracle C_f RMS [%] | "
-            "2-sigma coverage | alarms |\n|" + "---|" * 13)
+            "2-sigma coverage | alarms |\n|" + "---|" * 14)
     n = sum(len(r["cranes"]) for r in results)
+    n_false = sum(v.get("false_alarms", 0) for r in results for v in r["cranes"].values())
+    cov = [v["coverage_2sigma"] for r in results for v in r["cranes"].values()]
     return (f"{head}\n" + "\n".join(rows) +
             f"\n\nStatic error <= 0.5 % 40 s after an operation (4th on): {within} of "
             f"{len(statics)} ({100 * within / max(len(statics), 1):.0f} %). Estimate >= 5x better "
-            f"than plc_load and >= 2x better than the oracle constant C_f: {n_ok} of {n} cranes.\n")
+            f"than plc_load and >= 2x better than the oracle constant C_f: {n_ok} of {n} cranes. "
+            f"2-sigma coverage {min(cov):.3f}-{max(cov):.3f}. False alarms: {n_false}.\n")
 
 
 def main(argv=None) -> int:
@@ -119,8 +156,11 @@ def main(argv=None) -> int:
     ap.add_argument("--first-seed", type=int, default=5000)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--name", default="friction_learning")
+    ap.add_argument("--scenarios", default="crane_ops",
+                    help="comma-separated scenarios, one drawn per case (crane_ops, full_lift)")
     a = ap.parse_args(argv)
-    cases = [draw(a.first_seed + i) for i in range(a.cases)]
+    scen = tuple(x.strip() for x in a.scenarios.split(",") if x.strip())
+    cases = [draw(a.first_seed + i, scen) for i in range(a.cases)]
     results = []
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as pool:

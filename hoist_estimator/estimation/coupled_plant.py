@@ -22,6 +22,14 @@ from hoist_estimator.models import coupled_lift, crane_config
 __all__ = ["CoupledPlant", "PLANTS", "make_plant"]
 
 
+#: At a (re)set, a measured static hook load below this fraction of the planned lift's (the
+#: config's load and rigging) means the load rests on its support: the model is built with the
+#: planned load and a support force carrying the difference (:meth:`CoupledPlant.reset`).
+#: A free-hanging load is rarely lighter than half the planned one; the hooks of a load on a
+#: barge carry the rigging (2-3 %), on a quay before lift-off a pre-tension of ~10 %.
+SUPPORTED_BELOW = 0.3
+
+
 class CoupledPlant:
     """The :class:`~hoist_estimator.estimation.plant.Plant` of a single or dual lift.
 
@@ -74,27 +82,53 @@ class CoupledPlant:
 
     def reset(self, t_s, hook_static_N, payout_m) -> None:
         g = self.cfg.gravity_m_per_s2
-        total_kg = sum(max(float(hook_static_N[c]), 0.0) for c in self.cranes) / g
+        measured_N = sum(max(float(hook_static_N[c]), 0.0) for c in self.cranes)
         load = self.cfg.load
-        mass_t = max(total_kg / 1000.0 - load.rigging_mass_t, 1.0)
+        planned_N = (load.mass_t + load.rigging_mass_t) * 1000.0 * g
+        # a hook load far below the planned lift's: the load rests on its support (a barge, a
+        # quay) and the hooks carry the rigging and a part of it; the model carries the
+        # planned load with the support taking the rest, so that its inertia and its
+        # sheaves' loading are the real ones when the load is lifted off
+        supported = measured_N < SUPPORTED_BELOW * planned_N
+        mass_t = (load.mass_t if supported
+                  else max(measured_N / g / 1000.0 - load.rigging_mass_t, 1.0))
         cfg = dataclasses.replace(self.cfg, load=dataclasses.replace(load, mass_t=mass_t))
         self._lift = coupled_lift(cfg, list(self.cranes))
         self._lift.reset(self._presc if np.any(self._presc) else None)
         # after the reset, which restores the settled model's parameters too
         for crane, (mu_kin, mu_stat) in self._friction.items():
             self._lift.reevings[self.cranes.index(crane)].set_friction(mu_kin, mu_stat)
-        self._pay = np.array([np.asarray(payout_m[c], dtype=float) for c in self.cranes])
-        # the new model's reevings are settled at zero payout: the measured payout at the
-        # (re)set is its reference (handing the model the absolute payout after a hoist
-        # would pull metres of wire in one step)
-        self._pay_ref = self._pay.copy()
-        self._t = float(t_s)
-        self._sample = self._lift.sample()
         self._static0 = self._lift.static_hook_load_N()
         self._share = self._lift.support_response()
-        self._support = 0.0
-        self._support_target = 0.0
-        self._static = self._static0.copy()
+        carried = 0.0
+        if supported:
+            w = mass_t * 1000.0 * g
+            carried = min(max(float(np.sum(self._static0)) - measured_N, 0.0), w)
+            # set down as a crane does: the winches pay out while the support takes the load
+            self._lift.set_down(carried)
+        self._pay = np.array([np.asarray(payout_m[c], dtype=float) for c in self.cranes])
+        # the new model's reevings are settled at zero payout (or at the set-down's): the
+        # measured payout at the (re)set is its reference (handing the model the absolute
+        # payout after a hoist would pull metres of wire in one step)
+        self._pay_ref = self._pay - self._lift.payout_m
+        self._t = float(t_s)
+        self._sample = self._lift.sample()
+        self._support = carried
+        self._support_target = carried
+        self._static = self._static0 + self._share * carried
+
+    @property
+    def load_mass_kg(self) -> float:
+        """Mass of the model's load [kg] (the measured one at the last :meth:`reset`, or the
+        planned one where the load rested on its support)."""
+        return float(self._lift.lift.geometry.load_mass_kg) if self._lift is not None \
+            else float("nan")
+
+    @property
+    def supported(self) -> bool:
+        """A support force carries part of the model's load (:meth:`reset` of a load resting
+        on a barge or quay, or :meth:`carry`); the load's changes go through it."""
+        return self._lift is not None and (self._support != 0.0 or self._support_target != 0.0)
 
     def set_friction(self, crane: str, mu_kin: float, mu_stat: float) -> None:
         """The crane's sheaves run with these friction factors [-] from now on, also after a

@@ -104,13 +104,17 @@ class EstimatorSettings:
     dynamic_uncertainty : float
         1-sigma uncertainty of the model's dynamic part, as a fraction of it [-].
     reset_band : (float, float)
-        The model is re-hung with the estimated load when W / (model static load) leaves it.
+        The model is re-hung with the estimated load when W / (model static load) leaves it
+        while idle (not while a support carries part of the model's load: the load's changes
+        then go through the support, see ``load_follow_tau_s``).
     winch_speed_threshold_m_s : float
         |mean winch speed| above which the winches count as moving [m/s].
     load_follow_tau_s : float
         Time constant [s] with which the model's carried static load follows the estimated
-        one while the winches move (plants with ``carry``; 0: the model keeps its hung load).
-        A load picked up during a hoist then loads the model's sheaves as the real ones.
+        one while the winches move and until the operation is attributed (plants with
+        ``carry``; 0: the model keeps its hung load). A load picked up during a hoist then
+        loads the model's sheaves as the real ones. The model carries the filter's level, not
+        the one published while it is held (``LevelFilterSettings.hold_during_operation``).
     idle_follow_s : float
         After the static filter moved a common change of the pins into the load while idle
         (``LevelFilterSettings.b_common_limit``), the model carries the estimated load for
@@ -243,6 +247,8 @@ class _Crane:
     gate: PinGate | None = None
     mode_of: CraneStateSample | None = None   # the crane state ``mode`` was computed for
     mode: int = 0
+    judge: object = None            # the attribution's verdict on an operation under way
+    carry_static_N: float = float("nan")  # the static load the model carries [N]
 
 
 class Estimator:
@@ -336,10 +342,27 @@ class Estimator:
         if not learn:
             return None
 
-        def rule(change: float, model_level: float, crane_level: float) -> bool:
-            return learner.decide(change, model_level, crane_level, c.model_scale).friction
+        def rule(change: float, model_level: float, crane_level: float,
+                 level_var: float = 0.0) -> tuple[bool, float, float]:
+            d = learner.decide(change, model_level, crane_level, c.model_scale,
+                               level_var if learner.settings.learn_level else 0.0)
+            return d.friction, d.level_factor, d.level_var
 
         return rule
+
+    def _provisional_rule(self, c: _Crane):
+        """The verdict of :meth:`_attribution_rule`'s rule on an operation still under way,
+        with nothing learned (None where the fixed threshold decides)."""
+        if self._attribution_rule(c) is None:
+            return None
+        learner = c.friction
+
+        def judge(change: float, model_level: float, crane_level: float,
+                  level_var: float = 0.0) -> bool:
+            return learner.is_friction(change, model_level, crane_level, c.model_scale,
+                                       level_var if learner.settings.learn_level else 0.0)
+
+        return judge
 
     # ------------------------------------------------------------------ inputs
     def push(self, sample: MruSample | PinSample | CraneStateSample) -> list[InputIssue]:
@@ -450,6 +473,7 @@ class Estimator:
             sigma = 0.05 if saved is None else float(saved.get("static_sigma_rel", 0.005))
             c.filter = CraneLoadFilter(f0, sigma * f0, c.n_sensors, self.settings.level)
             c.filter.rule = self._attribution_rule(c)
+            c.judge = self._provisional_rule(c)
             if saved is not None:
                 # the crane's sheaves are where they were; the re-settled model's are neutral:
                 # the pin factors carry the crane's correction ratio over the model's new one
@@ -535,7 +559,9 @@ class Estimator:
             follow[c.name] = (rec, model.hook_static_N)
             ratio = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
             lo, hi = self.settings.reset_band
-            if not lo <= ratio <= hi and rec.winch_mode == WINCH_IDLE:
+            # (a model whose load rests partly on a support follows the change through it)
+            if (not lo <= ratio <= hi and rec.winch_mode == WINCH_IDLE
+                    and not getattr(self.plant, "supported", False)):
                 rehang[c.name] = rec.static_load_N
             out.alarms += self._crane_alarms(c, t, rec, model)
         gate_issues, self._gate_issues = self._gate_issues, []
@@ -563,14 +589,19 @@ class Estimator:
         moved = any(t - self._cranes[name].filter.load_moved_s < s_idle
                     for name in recs if self._cranes[name].filter is not None) \
             if (s_idle := self.settings.idle_follow_s) > 0 else False
-        if not moved and not any(r.winch_mode != WINCH_IDLE for r, _ in recs.values()):
+        # and until the operation is attributed: a load that changed during it (a lift-off
+        # under a hoist) has the model's carried load a time constant behind at its end
+        settling = any(self._cranes[name].filter is not None
+                       and self._cranes[name].filter.awaiting_attribution for name in recs)
+        if not (moved or settling) and not any(r.winch_mode != WINCH_IDLE
+                                               for r, _ in recs.values()):
             self._last_follow = -math.inf
             return
         dt = t - self._last_follow if math.isfinite(self._last_follow) else 0.0
         a = 1.0 - math.exp(-max(dt, 0.0) / tau)
         target = {}
         for name, (r, now) in recs.items():
-            target[name] = now + a * (r.static_load_N - now)
+            target[name] = now + a * (self._cranes[name].carry_static_N - now)
         carry(target)
         self._last_follow = t
 
@@ -647,7 +678,7 @@ class Estimator:
         c.fold_from = None
         filt.predict(t, operating, c_model)
         # 2. static level and hook load
-        f_static = filt.f
+        f_static = filt.published_level(t, c.judge)
         p_static = filt.f_var
         if filt.rule is not None and filt.awaiting_attribution:
             # until the operation is attributed, the level carries the model's friction error,
@@ -658,6 +689,8 @@ class Estimator:
             step = max(abs(c_model - 1.0), s.operating_step_floor)
             p_static += (f_static * s.operating_sigma_rel * step) ** 2
         static = f_static * c.falls - c.block_weight_N
+        # the model carries the filter's level, held or not: its load follows the crane's
+        c.carry_static_N = filt.f * c.falls - c.block_weight_N
         scale = static / model.hook_static_N if model.hook_static_N > 0 else 1.0
         dyn_hook = scale * (model.hook_load_N - model.hook_static_N)
         hook = static + dyn_hook

@@ -49,6 +49,24 @@ operation); as k converges the test tightens to a few tenths of a percent. An op
 leaves the model near neutral (``|c_m - 1|`` below ``min_model_level``) teaches nothing of k
 and is only tested.
 
+The level's own error
+---------------------
+The crane's c is computed from the static filter's level, and that level can be wrong: after
+a load change during an operation (a lift-off under a long hoist, a set-down) it is what the
+pins showed while the sheaves slipped, read with the model's friction state, which is the
+config's until the friction is learned (3.7 % off after a lift-off at 0.6 x the config's
+friction). A level too high by a factor ``1 + eps`` shows every c as ``c / (1 + eps)``: the
+levels after hoists and after lowers move the same way, while a friction error moves them
+apart. So where the filter hands over the level's variance, k and eps are estimated together
+(:meth:`FrictionLearner.decide` with ``level_var``; an iterated two-state Kalman update on
+``c = (1 + (c_m - 1)(k / k_m)^alpha) / (1 + eps)``, the test of a load change on the same
+model) and the decision says by which factor the level is too high; the filter corrects it
+with the pins' factors, ``w_i`` unchanged. After a load change the level is given the
+variance of the friction's share of it (:meth:`level_sigma`), so that the operations after
+it correct it (within 0.2 % after six free-hanging operations where the lift-off left it
+3.7 % off). Where the level is known to ``level_sigma_exact`` (free hanging from the start)
+the update is the scalar one.
+
 The sheaves are taken to start neutral (as the model does): a crane whose sheaves were left
 stuck by an operation before the estimator started carries that step in its first level.
 mu_stat is scaled with mu_kin (their ratio as in the config), as the ``calibrate`` fit does:
@@ -113,6 +131,15 @@ class FrictionLearningSettings:
     alarm_bounds : (float, float)
         A converged k outside raises FRICTION_ABNORMAL [-] (a seized sheave or lost
         lubrication: a maintenance finding).
+    learn_level : bool
+        Estimate the static level's error together with k (see "The level's own error"
+        in the module docstring); off: the level is taken as exact.
+    level_sigma_exact : float
+        A level known to within this relative 1-sigma is taken as exact [-]: a load hung
+        free from the start is read at neutral, where the model and the crane agree, and
+        estimating its error from every operation's level only adds their scatter to it
+        (in the friction-learning study the largest static error after an operation went
+        from 0.20 % to 0.29 % and the 2-sigma coverage from 0.98 to 0.93 where it did).
     """
 
     enabled: bool = True
@@ -128,6 +155,8 @@ class FrictionLearningSettings:
     min_operations: int = 2
     converged_log_sigma: float = 0.06
     alarm_bounds: tuple[float, float] = (0.25, 4.0)
+    learn_level: bool = True
+    level_sigma_exact: float = 0.003
 
     def __post_init__(self) -> None:
         lo, hi = self.scale_bounds
@@ -157,6 +186,11 @@ class FrictionDecision:
         The friction scale k before and after [-].
     reason : str
         One line for logs and diagnostics.
+    level_factor : float
+        The static level is this factor too high [-] (1: no correction; see
+        :meth:`FrictionLearner.decide`'s ``level_var``).
+    level_var : float
+        Relative variance of the static level after the correction [-] (NaN: not updated).
     """
 
     friction: bool
@@ -167,6 +201,8 @@ class FrictionDecision:
     scale_before: float
     scale_after: float
     reason: str
+    level_factor: float = 1.0
+    level_var: float = float("nan")
 
 
 @dataclass
@@ -194,6 +230,9 @@ class FrictionLearner:
     operations: int = 0
     load_changes: int = 0
     decisions: list[FrictionDecision] = field(default_factory=list)
+    #: covariance of ln k with the static level's relative error, carried between operations
+    #: (zero after a load change: the new level's error owes nothing to the friction's)
+    level_cov: float = 0.0
 
     @classmethod
     def from_prior(cls, mu_kin_config: float, mu_stat_config: float,
@@ -256,7 +295,7 @@ class FrictionLearner:
 
     # ------------------------------------------------------------------ learning
     def decide(self, change: float, model_level: float, crane_level: float,
-               model_scale: float = 1.0) -> FrictionDecision:
+               model_scale: float = 1.0, level_var: float = 0.0) -> FrictionDecision:
         """Take an operation: friction error (learn) or load change (see module docstring).
 
         Parameters
@@ -269,7 +308,138 @@ class FrictionLearner:
             The crane's c after it, if the load did not change [-].
         model_scale : float
             The friction scale the model ran the operation with [-].
+        level_var : float
+            Relative variance of the static level the crane's c was computed with [-]. With
+            it, k and the level's error are estimated together (see "The level's own
+            error" in the module docstring) and the decision says by which factor the level
+            is too high (``level_factor``); 0: the level is taken as exact.
         """
+        k0 = self.scale
+        if level_var <= self.settings.level_sigma_exact ** 2:
+            level_var = 0.0
+        if level_var > 0.0:
+            friction, learnable, reason = self._judge_joint(change, model_level, crane_level,
+                                                            model_scale, level_var)
+        else:
+            friction, learnable, reason = self._judge(change, model_level, crane_level,
+                                                      model_scale)
+        factor, var_after = 1.0, float("nan")
+        if learnable:
+            if level_var > 0.0:
+                factor, var_after = self._joint_update(model_level, crane_level, model_scale,
+                                                       level_var)
+            else:
+                self._scalar_update(model_level, crane_level, model_scale)
+            self.operations += 1
+            reason = (f"{reason}: friction x{self.scale:.3f} +- "
+                      f"{100 * self.log_sigma:.1f} %")
+            if factor != 1.0:
+                reason += f", level {100 * (factor - 1.0):+.2f} %"
+        if not friction:
+            self.load_changes += 1
+            self.level_cov = 0.0
+            # the level the pins showed at the end of it carries the crane's friction state
+            # against the model's: as uncertain as what is known of k makes it
+            var_after = self.level_sigma(model_level) ** 2
+        d = FrictionDecision(friction, change, model_level, crane_level, learnable,
+                             k0, self.scale, reason, factor, var_after)
+        self.decisions.append(d)
+        return d
+
+    def _scalar_update(self, model_level: float, crane_level: float,
+                       model_scale: float) -> None:
+        """ln k from the ratio of the levels, eq. (1) (the level taken as exact)."""
+        s = self.settings
+        dev_m = model_level - 1.0
+        r_var = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
+        prior_var = self.log_var + s.drift_log_sigma ** 2
+        theta_obs = (math.log(model_scale)
+                     + math.log((crane_level - 1.0) / dev_m) / s.sensitivity)
+        obs_var = r_var / (s.sensitivity * dev_m) ** 2
+        gain = prior_var / (prior_var + obs_var)
+        self.log_scale += gain * (theta_obs - self.log_scale)
+        self.log_var = (1.0 - gain) * prior_var
+
+    def _joint_update(self, model_level: float, crane_level: float, model_scale: float,
+                      level_var: float, iterations: int = 8) -> tuple[float, float]:
+        """ln k and the level's relative error eps together: the crane's c as the pins show
+        it is ``h(theta, eps) = (1 + (c_m - 1)(k / k_m)^alpha) / (1 + eps)``; an iterated
+        extended Kalman update (Gauss-Newton on the prior and this operation, so that a k
+        far from the prior's is reached as eq. (1) gives it, and a level near neutral does
+        not blow up). Returns (1 + eps after, eps's variance after); eps's mean is handed to
+        the static filter, so it starts each operation at 0."""
+        s = self.settings
+        al = s.sensitivity
+        dev_m = model_level - 1.0
+        r = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
+        p00 = self.log_var + s.drift_log_sigma ** 2
+        p11 = float(level_var)
+        lim = 0.99 * math.sqrt(p00 * p11)
+        p01 = min(max(self.level_cov, -lim), lim)
+        th0, lk_m = self.log_scale, math.log(model_scale)
+        th, ep = th0, 0.0
+        for _ in range(iterations):
+            g = math.exp(al * (th - lk_m))
+            num = 1.0 + dev_m * g
+            pred = num / (1.0 + ep)
+            h0, h1 = al * dev_m * g / (1.0 + ep), -pred / (1.0 + ep)
+            nu = crane_level - pred - h0 * (th0 - th) - h1 * (0.0 - ep)
+            ph0 = p00 * h0 + p01 * h1
+            ph1 = p01 * h0 + p11 * h1
+            var_s = h0 * ph0 + h1 * ph1 + r
+            k0, k1 = ph0 / var_s, ph1 / var_s
+            th_new, ep_new = th0 + k0 * nu, k1 * nu
+            done = abs(th_new - th) < 1e-9 and abs(ep_new - ep) < 1e-12
+            th, ep = th_new, ep_new
+            if done:
+                break
+        self.log_scale = th
+        self.log_var = p00 - k0 * ph0
+        self.level_cov = p01 - k0 * ph1
+        return 1.0 + ep, max(p11 - k1 * ph1, 0.0)
+
+    def _judge_joint(self, change: float, model_level: float, crane_level: float,
+                     model_scale: float, level_var: float) -> tuple[bool, bool, str]:
+        """:meth:`_judge` where the level has an error of relative variance ``level_var``:
+        one test of the crane's c against what is known of k and of the level (a wrong level
+        moves the levels after hoists and lowers the same way, so the sign and bounds tests
+        of eq. (1) do not apply). k's part of the spread is taken as in :meth:`level_sigma`
+        (a friction twice the prior's is as likely as half of it)."""
+        s = self.settings
+        dev_m = model_level - 1.0
+        r_var = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
+        p00 = self.log_var + s.drift_log_sigma ** 2
+        prior_sig = math.sqrt(p00)
+        g = math.exp(s.sensitivity * (self.log_scale - math.log(model_scale)))
+        pred = 1.0 + dev_m * g
+        # k's part at its 1-sigma, as an effective slope, and the level's; with their
+        # covariance: after one operation the two are known together better than apart
+        h0 = dev_m * g * math.expm1(s.sensitivity * prior_sig) / prior_sig
+        h1 = -pred
+        lim = 0.99 * math.sqrt(p00 * level_var)
+        p01 = min(max(self.level_cov, -lim), lim)
+        var = h0 * h0 * p00 + h1 * h1 * level_var + 2.0 * h0 * h1 * p01 + r_var
+        z = abs(crane_level - pred) / math.sqrt(max(var, r_var))
+        what = (f"pins at c {crane_level:.4f}, the model at {model_level:.4f} (change "
+                f"{100 * change:+.2f} %)")
+        if z <= s.gate_sigma:
+            return True, abs(dev_m) >= s.min_model_level, what
+        within_step = (abs(crane_level - model_level)
+                       <= s.mismatch_steps * abs(dev_m) + s.gate_sigma * math.sqrt(r_var))
+        return self._unexplained(within_step, f"{what}: {z:.1f} sigma from what is known")
+
+    def is_friction(self, change: float, model_level: float, crane_level: float,
+                    model_scale: float = 1.0, level_var: float = 0.0) -> bool:
+        """What :meth:`decide` would take the change for, with nothing learned or recorded
+        (the verdict on an operation still under way; arguments as for :meth:`decide`)."""
+        if level_var > self.settings.level_sigma_exact ** 2:
+            return self._judge_joint(change, model_level, crane_level, model_scale,
+                                     level_var)[0]
+        return self._judge(change, model_level, crane_level, model_scale)[0]
+
+    def _judge(self, change: float, model_level: float, crane_level: float,
+               model_scale: float) -> tuple[bool, bool, str]:
+        """(friction, whether k is learned from it, reason)."""
         s = self.settings
         k0 = self.scale
         dev_m, dev_y = model_level - 1.0, crane_level - 1.0
@@ -283,7 +453,7 @@ class FrictionLearner:
             friction = abs(crane_level - model_level - expect) <= s.gate_sigma * sig
             reason = (f"model near neutral (c {model_level:.4f}): change {100 * change:+.2f} %"
                       f" {'within' if friction else 'beyond'} {s.gate_sigma:g} sigma")
-            return self._record(friction, change, model_level, crane_level, False, k0, reason)
+            return friction, False, reason
         ratio = dev_y / dev_m
         lo, hi = s.scale_bounds
         # a level eq. (1) does not explain but no further from the model's than its own
@@ -294,40 +464,23 @@ class FrictionLearner:
         if ratio <= 0.0:
             why = (f"pins at c {crane_level:.4f}, the model at {model_level:.4f} (change "
                    f"{100 * change:+.2f} %)")
-            return self._unexplained(within_step, change, model_level, crane_level, k0, why)
+            return self._unexplained(within_step, why)
         theta_obs = math.log(model_scale) + math.log(ratio) / s.sensitivity
         if not math.log(lo) <= theta_obs <= math.log(hi):
             why = (f"friction x{math.exp(theta_obs):.2f} would be needed (possible "
                    f"{lo:g}-{hi:g}; change {100 * change:+.2f} %)")
-            return self._unexplained(within_step, change, model_level, crane_level, k0, why)
+            return self._unexplained(within_step, why)
         obs_var = r_var / (s.sensitivity * dev_m) ** 2
         d_theta = theta_obs - self.log_scale
         z = abs(d_theta) / math.sqrt(prior_var + obs_var)
         if z > s.gate_sigma:
             why = (f"friction x{math.exp(theta_obs):.2f} is {z:.1f} sigma from x{k0:.3f} "
                    f"(change {100 * change:+.2f} %)")
-            return self._unexplained(within_step, change, model_level, crane_level, k0, why)
-        gain = prior_var / (prior_var + obs_var)
-        self.log_scale += gain * d_theta
-        self.log_var = (1.0 - gain) * prior_var
-        self.operations += 1
-        return self._record(True, change, model_level, crane_level, True, k0,
-                            f"pins at c {crane_level:.4f}, the model at {model_level:.4f}: "
-                            f"friction x{self.scale:.3f} +- {100 * self.log_sigma:.1f} %")
+            return self._unexplained(within_step, why)
+        return True, True, f"pins at c {crane_level:.4f}, the model at {model_level:.4f}"
 
-    def _unexplained(self, within_step: bool, change: float, model_level: float,
-                     crane_level: float, k0: float, why: str) -> FrictionDecision:
+    @staticmethod
+    def _unexplained(within_step: bool, why: str) -> tuple[bool, bool, str]:
         if within_step:
-            return self._record(True, change, model_level, crane_level, False, k0,
-                                f"{why}: within a friction step of the model, not learned")
-        return self._record(False, change, model_level, crane_level, False, k0,
-                            f"{why}: a load change")
-
-    def _record(self, friction: bool, change: float, model_level: float, crane_level: float,
-                learned: bool, k0: float, reason: str) -> FrictionDecision:
-        if not friction:
-            self.load_changes += 1
-        d = FrictionDecision(friction, change, model_level, crane_level, learned, k0,
-                             self.scale, reason)
-        self.decisions.append(d)
-        return d
+            return True, False, f"{why}: within a friction step of the model, not learned"
+        return False, False, f"{why}: a load change"

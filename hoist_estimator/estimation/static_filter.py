@@ -13,12 +13,17 @@ operation the model's c_i is off by a few tenths of a percent. From the pins alo
 error and a load change look the same. What separates them is physics and size:
 
 * while the winches move, f follows the pins quickly (``q_operating``): a load picked up
-  during a hoist (load transfer) or an overload shows at once; b_i are held;
+  during a hoist (load transfer) or an overload shows at once; b_i are held. The level
+  published meanwhile is the one before the operation for as long as the change is one the
+  attribution would take for friction (``hold_during_operation``): the crane's stick-slip,
+  never quite the model's, moves f by up to a friction step on its way;
 * ``settle_s`` after the operation, the net change of f across it is compared with
   ``attribution_threshold``: smaller, it is the model's friction error (in the free-hanging
   phase the load does not change across a hoist or lower), so f returns to its value before
   the operation and the change goes into the b_i (w_i unchanged); larger, it is a real load
-  change and stays in f;
+  change and stays in f, with the uncertainty of the friction's share of the pins' level
+  (``load_change_sigma_rel``, or the rule's), which the operations after it narrow (a rule
+  that estimates the level's error corrects it);
 * while idle, before the first operation f moves slowly (``q_rel``); after it, f is held
   and the pins' drift goes into the b_i (``hold_f_idle``), unless the innovations say the
   load moves (``inflate_sigma`` for ``inflate_after_s`` switches to ``q_fast``) or the b_i
@@ -89,6 +94,26 @@ class LevelFilterSettings:
         innovations say the load moves (``inflate_sigma``), through the common-change test
         (``b_common_limit``) and before the first operation (the neutral level, where the
         model and the crane agree).
+    hold_during_operation : bool
+        Publish the level before an operation until its attribution, as long as the change
+        so far is one the attribution would take for the model's friction error
+        (:meth:`CraneLoadFilter.published_level`). While the winches move f follows the
+        pins, and the crane's stick-slip, never quite the model's, moves it by up to a
+        friction step (0.5-1 % RMS in the 30 s from the start of an operation to its
+        attribution, where the crane's friction was 0.47-0.63 x the config's) before the
+        attribution takes it back.
+    load_change_persist_s : float
+        How long the change must stay beyond what the friction can make before the published
+        level follows f (for the rest of the operation) [s]: a load picked up during a hoist
+        shows this late, a stick-slip transient not at all.
+    load_change_sigma_rel : float
+        Smallest 1-sigma of the level after an operation that changed the load, relative
+        [-]: the pins' level after it carries the crane's friction state against the
+        model's (a rule gives its own, from what is known of the friction; see
+        :attr:`CraneLoadFilter.rule`). The operations that follow narrow it: with
+        a rule that estimates the level's error (:attr:`CraneLoadFilter.rule`), hoists and
+        lowers leave levels on either side of neutral, and an error of the level shifts both
+        the same way.
     """
 
     q_rel_per_sqrt_s: float = 0.00002
@@ -104,6 +129,9 @@ class LevelFilterSettings:
     b_common_track: float = 0.005
     b_common_track_s: float = 30.0
     hold_f_idle: bool = True
+    hold_during_operation: bool = True
+    load_change_persist_s: float = 1.0
+    load_change_sigma_rel: float = 0.005
 
 
 def _mean_b(x: np.ndarray) -> float:
@@ -147,18 +175,23 @@ class CraneLoadFilter:
         self._p_pre: float | None = None
         self.fast = False
         self.attributions: list[tuple[float, float, bool]] = []
-        #: Optional attribution rule ``rule(change, model_level, crane_level) -> bool`` (True:
-        #: the change is the model's friction error), replacing the fixed
+        #: Optional attribution rule ``rule(change, model_level, crane_level, level_var)``
+        #: returning True where the change is the model's friction error, or a tuple
+        #: ``(friction, level_factor, level_var_after)`` that also corrects the level (it was
+        #: ``level_factor`` too high; NaN variance: unchanged), replacing the fixed
         #: ``attribution_threshold``; the estimator's friction learner decides (and learns)
         #: here. ``model_level`` is the model's correction ratio c after the operation,
         #: ``crane_level`` the crane's own as the pins show it if the load did not change
-        #: (``b_before c_after (1 + change)``).
+        #: (``b_before c_after (1 + change)``), ``level_var`` the relative variance of the
+        #: level before the operation.
         self.rule = None
         self._b_pre = 1.0
         self._b_anchor = 1.0
         self.load_moved_s = -math.inf
         self._c_now = float("nan")
         self._attributed = False
+        self._beyond_friction_since: float | None = None
+        self._load_seen = False
 
     @property
     def level_before_operation(self) -> float | None:
@@ -204,6 +237,36 @@ class CraneLoadFilter:
         self._b_pre *= factor
         self._b_anchor *= factor
 
+    def published_level(self, t_s: float, judge=None) -> float:
+        """The static mean fall force to publish at ``t_s`` [s] [N].
+
+        While an operation awaits its attribution: the level before it, as long as the
+        change so far is one the attribution would take for the model's friction error
+        (``judge(change, model_level, crane_level, level_var)`` with the arguments of
+        :attr:`rule`, or
+        within ``attribution_threshold`` without one); once the change has stayed beyond it
+        for ``load_change_persist_s``, a real load change, f for the rest of the operation.
+        Otherwise f. See ``LevelFilterSettings.hold_during_operation``.
+        """
+        if (not self.s.hold_during_operation or self._f_pre is None or self._load_seen
+                or not math.isfinite(self._c_now) or self._f_pre <= 0):
+            return self.f
+        change = (self.f - self._f_pre) / self._f_pre
+        if judge is not None:
+            friction = judge(change, self._c_now, self._b_pre * self._c_now * (1.0 + change),
+                             self._p_pre / self._f_pre ** 2)
+        else:
+            friction = abs(change) < self.s.attribution_threshold
+        if friction:
+            self._beyond_friction_since = None
+            return self._f_pre
+        if self._beyond_friction_since is None:
+            self._beyond_friction_since = t_s
+        if t_s - self._beyond_friction_since >= self.s.load_change_persist_s:
+            self._load_seen = True
+            return self.f
+        return self._f_pre
+
     @property
     def model_level(self) -> float:
         """The model's mean correction ratio c at the last :meth:`predict` [-] (NaN before)."""
@@ -233,6 +296,7 @@ class CraneLoadFilter:
             if self._f_pre is None:  # a new operation (not one resumed before the decision)
                 self._f_pre, self._p_pre = self.f, self.f_var
                 self._b_pre = float(np.mean(self.x[1:]))
+                self._beyond_friction_since, self._load_seen = None, False
             self._op_end = None
         if not operating and self._operating:
             self._op_end = t_s
@@ -254,9 +318,14 @@ class CraneLoadFilter:
 
     def _attribute(self, t_s: float) -> None:
         change = (self.f - self._f_pre) / self._f_pre
+        factor, level_var = 1.0, float("nan")
         if self.rule is not None and math.isfinite(self._c_now):
-            friction = bool(self.rule(change, self._c_now,
-                                      self._b_pre * self._c_now * (1.0 + change)))
+            verdict = self.rule(change, self._c_now, self._b_pre * self._c_now * (1.0 + change),
+                                self._p_pre / self._f_pre ** 2)
+            if isinstance(verdict, tuple):
+                friction, factor, level_var = bool(verdict[0]), float(verdict[1]), verdict[2]
+            else:
+                friction = bool(verdict)
         else:
             friction = abs(change) < self.s.attribution_threshold
         if friction:
@@ -268,6 +337,18 @@ class CraneLoadFilter:
             self.P[0, 0] = self._p_pre
             for i in range(1, self.n + 1):
                 self.P[i, i] = var_b[i - 1] + self.s.b_sigma0 ** 2
+            if math.isfinite(factor) and factor > 0 and factor != 1.0:
+                # the level was this much too high: the rule's joint estimate (w_i unchanged)
+                self.x[0] /= factor
+                self.x[1:] *= factor
+            if math.isfinite(level_var):
+                self.P[0, 0] = level_var * self.x[0] ** 2
+        else:
+            # the level after a load change is the one the pins showed while the sheaves
+            # slipped: as uncertain as the crane's friction state against the model's
+            rel = max(self.s.load_change_sigma_rel ** 2,
+                      level_var if math.isfinite(level_var) else 0.0)
+            self.P[0, 0] = max(self.P[0, 0], rel * self.x[0] ** 2)
         self._b_anchor = float(np.mean(self.x[1:]))
         self.attributions.append((t_s, change, friction))
         self._attributed = True

@@ -150,9 +150,11 @@ def test_static_friction_far_from_the_configs_ratio():
 def test_matched_friction_is_no_worse_than_before():
     """The config's own friction: learned within the learner's own 2 sigma (about 2.5 % 1-sigma
     after ten operations) and the estimate as accurate as the estimator without learning (the
-    fixed attribution threshold) on the same bags. Over
-    single bags the RMS is set by which stick-slip level an operation or two end on (0.16-0.29 %
-    either way), so the comparison is over three."""
+    fixed attribution threshold) on the same bags, within 0.05 points. With the level held
+    through the operations both are 0.05-0.09 % (they were 0.16-0.29 % when the published
+    level followed the pins while the winches moved); what is left is which stick-slip level
+    an operation or two end on, and the learner's k a percent or two from 1, so the
+    comparison is over three bags."""
     fixed = EstimatorSettings(friction=FrictionLearningSettings(enabled=False))
     rms_learn, rms_fixed = [], []
     for seed in (7, 8, 9):
@@ -166,7 +168,7 @@ def test_matched_friction_is_no_worse_than_before():
                      settings=fixed)
         rms_fixed.append(truth_errors(ref, rec)["ps"]["hook_load_rms_percent"])
     assert max(rms_learn) < 0.32
-    assert np.mean(rms_learn) <= 1.15 * np.mean(rms_fixed)
+    assert np.mean(rms_learn) <= 1.15 * np.mean(rms_fixed) + 0.05
 
 
 def test_a_load_picked_up_during_a_hoist_is_a_load_change_not_friction():
