@@ -41,19 +41,10 @@ from hoist_estimator.models import coupled_lift  # noqa: E402
 from hoist_estimator.physics.sheave_chain import _advance_prescribed  # noqa: E402
 from hoist_estimator.simulation.schedule import alternating_operations, payout_history  # noqa
 from hoist_estimator.simulation.scenarios import SeaState, vessel_motion  # noqa: E402
-from machine import machine  # noqa: E402  (benchmarks/machine.py)
+from machine import machine, pin_one_core  # noqa: E402  (benchmarks/machine.py)
 
 RESULTS = Path(__file__).resolve().parent / "results" / "coupled.json"
 
-
-
-def pin_one_core() -> int | None:
-    try:
-        cores = sorted(os.sched_getaffinity(0))
-        os.sched_setaffinity(0, {cores[-1]})
-        return cores[-1]
-    except (AttributeError, OSError):
-        return None
 
 
 def _best(fn, repeats: int) -> tuple[float, object]:

@@ -53,7 +53,7 @@ from hoist_estimator.physics.friction import FrictionParameters  # noqa: E402
 from hoist_estimator.physics.reeving import ReevingGeometry, build_reeving  # noqa: E402
 from hoist_estimator.physics.sheave_chain import (ReevingModel, SolverSettings,  # noqa: E402
                                                   payout_ramp_m)
-from machine import machine  # noqa: E402  (benchmarks/machine.py)
+from machine import machine, pin_one_core  # noqa: E402  (benchmarks/machine.py)
 
 G = 9.81
 LOAD_KG = 3000e3
@@ -69,15 +69,6 @@ def operations(t: np.ndarray) -> np.ndarray:
         p += payout_ramp_m(t, 60.0 * k + 1.0, -1.0, 0.1, 1.0)
         p += payout_ramp_m(t, 60.0 * k + 31.0, 1.0, 0.1, 1.0)
     return p
-
-
-def pin_one_core() -> int | None:
-    try:
-        cores = sorted(os.sched_getaffinity(0))
-        os.sched_setaffinity(0, {cores[-1]})
-        return cores[-1]
-    except (AttributeError, OSError):
-        return None
 
 
 def real_time_factor(topo, friction, duration_s: float, repeats: int,
