@@ -64,8 +64,9 @@ model) and the decision says by which factor the level is too high; the filter c
 with the pins' factors, ``w_i`` unchanged. After a load change the level is given the
 variance of the friction's share of it (:meth:`level_sigma`), so that the operations after
 it correct it (within 0.2 % after six free-hanging operations where the lift-off left it
-3.7 % off). Where the level is known to ``level_sigma_exact`` (free hanging from the start)
-the update is the scalar one.
+3.7 % off). A load hung free from the start is read at neutral, where the model and the crane
+agree, and the update is the scalar one; after a load change the joint one runs until the
+level is known to ``level_sigma_exact`` (:attr:`FrictionLearner.level_learning`).
 
 The sheaves are taken to start neutral (as the model does): a crane whose sheaves were left
 stuck by an operation before the estimator started carries that step in its first level.
@@ -135,11 +136,12 @@ class FrictionLearningSettings:
         Estimate the static level's error together with k (see "The level's own error"
         in the module docstring); off: the level is taken as exact.
     level_sigma_exact : float
-        A level known to within this relative 1-sigma is taken as exact [-]: a load hung
-        free from the start is read at neutral, where the model and the crane agree, and
-        estimating its error from every operation's level only adds their scatter to it
-        (in the friction-learning study the largest static error after an operation went
-        from 0.20 % to 0.29 % and the 2-sigma coverage from 0.98 to 0.93 where it did).
+        The level's error is estimated from a load change on (:attr:`FrictionLearner.
+        level_learning`) until its relative 1-sigma is below this [-]. A load hung free from
+        the start is read at neutral, where the model and the crane agree, and estimating
+        its error from every operation's level only adds their scatter to it (in the
+        friction-learning study the largest static error after an operation went from
+        0.20 % to 0.29 % and the 2-sigma coverage from 0.98 to 0.93 where it did).
     """
 
     enabled: bool = True
@@ -156,7 +158,7 @@ class FrictionLearningSettings:
     converged_log_sigma: float = 0.06
     alarm_bounds: tuple[float, float] = (0.25, 4.0)
     learn_level: bool = True
-    level_sigma_exact: float = 0.003
+    level_sigma_exact: float = 0.001
 
     def __post_init__(self) -> None:
         lo, hi = self.scale_bounds
@@ -233,6 +235,9 @@ class FrictionLearner:
     #: covariance of ln k with the static level's relative error, carried between operations
     #: (zero after a load change: the new level's error owes nothing to the friction's)
     level_cov: float = 0.0
+    #: the level's error is being estimated (set by a load change, cleared once its 1-sigma
+    #: is below ``settings.level_sigma_exact``)
+    level_learning: bool = False
 
     @classmethod
     def from_prior(cls, mu_kin_config: float, mu_stat_config: float,
@@ -315,7 +320,7 @@ class FrictionLearner:
             is too high (``level_factor``); 0: the level is taken as exact.
         """
         k0 = self.scale
-        if level_var <= self.settings.level_sigma_exact ** 2:
+        if not self.level_learning or level_var <= self.settings.level_sigma_exact ** 2:
             level_var = 0.0
         if level_var > 0.0:
             friction, learnable, reason = self._judge_joint(change, model_level, crane_level,
@@ -335,9 +340,12 @@ class FrictionLearner:
                       f"{100 * self.log_sigma:.1f} %")
             if factor != 1.0:
                 reason += f", level {100 * (factor - 1.0):+.2f} %"
+        if learnable and level_var > 0.0 and var_after <= self.settings.level_sigma_exact ** 2:
+            self.level_learning = False
         if not friction:
             self.load_changes += 1
             self.level_cov = 0.0
+            self.level_learning = self.settings.learn_level
             # the level the pins showed at the end of it carries the crane's friction state
             # against the model's: as uncertain as what is known of k makes it
             var_after = self.level_sigma(model_level) ** 2
@@ -432,7 +440,7 @@ class FrictionLearner:
                     model_scale: float = 1.0, level_var: float = 0.0) -> bool:
         """What :meth:`decide` would take the change for, with nothing learned or recorded
         (the verdict on an operation still under way; arguments as for :meth:`decide`)."""
-        if level_var > self.settings.level_sigma_exact ** 2:
+        if self.level_learning and level_var > self.settings.level_sigma_exact ** 2:
             return self._judge_joint(change, model_level, crane_level, model_scale,
                                      level_var)[0]
         return self._judge(change, model_level, crane_level, model_scale)[0]

@@ -36,6 +36,7 @@ def _levels(fl: FrictionLearner, k_true: float, eps0: float, level_sigma0: float
     eps)`` with 0.2 % noise, the level's error eps corrected by each decision as the static
     filter does. Returns the remaining eps after each operation."""
     rng = np.random.default_rng(seed)
+    fl.level_learning = True            # as after the lift-off, a load change
     a = fl.settings.sensitivity
     eps, var = eps0, level_sigma0 ** 2
     left = []
@@ -70,6 +71,7 @@ def test_joint_learner_with_a_known_level_learns_as_the_scalar_one():
     eq. (1) (same k within 1 %), and the level is not moved."""
     joint, scalar = FrictionLearner.from_prior(MU_K, MU_S), FrictionLearner.from_prior(MU_K,
                                                                                      MU_S)
+    joint.level_learning = True
     rng = np.random.default_rng(8)
     for i in range(8):
         dev_m = 0.05 * (1 if i % 2 else -1)
