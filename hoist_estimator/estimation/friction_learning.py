@@ -314,10 +314,12 @@ class FrictionLearner:
         model_scale : float
             The friction scale the model ran the operation with [-].
         level_var : float
-            Relative variance of the static level the crane's c was computed with [-]. With
-            it, k and the level's error are estimated together (see "The level's own
-            error" in the module docstring) and the decision says by which factor the level
-            is too high (``level_factor``); 0: the level is taken as exact.
+            Relative variance of the static level the crane's c was computed with [-]. After
+            a load change (:attr:`level_learning`) and while it is above
+            ``settings.level_sigma_exact`` squared, k and the level's error are estimated
+            together (see "The level's own error" in the module docstring) and the decision
+            says by which factor the level is too high (``level_factor``); otherwise the
+            level is taken as exact.
         """
         k0 = self.scale
         if not self.level_learning or level_var <= self.settings.level_sigma_exact ** 2:

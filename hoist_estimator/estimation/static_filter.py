@@ -109,11 +109,10 @@ class LevelFilterSettings:
     load_change_sigma_rel : float
         Smallest 1-sigma of the level after an operation that changed the load, relative
         [-]: the pins' level after it carries the crane's friction state against the
-        model's (a rule gives its own, from what is known of the friction; see
-        :attr:`CraneLoadFilter.rule`). The operations that follow narrow it: with
-        a rule that estimates the level's error (:attr:`CraneLoadFilter.rule`), hoists and
-        lowers leave levels on either side of neutral, and an error of the level shifts both
-        the same way.
+        model's (a rule gives its own, from what is known of the friction). The operations
+        that follow narrow it where the rule estimates the level's error
+        (:attr:`CraneLoadFilter.rule`): hoists and lowers leave levels on either side of
+        neutral, and an error of the level shifts both the same way.
     """
 
     q_rel_per_sqrt_s: float = 0.00002
@@ -243,9 +242,9 @@ class CraneLoadFilter:
         While an operation awaits its attribution: the level before it, as long as the
         change so far is one the attribution would take for the model's friction error
         (``judge(change, model_level, crane_level, level_var)`` with the arguments of
-        :attr:`rule`, or
-        within ``attribution_threshold`` without one); once the change has stayed beyond it
-        for ``load_change_persist_s``, a real load change, f for the rest of the operation.
+        :attr:`rule`, or within ``attribution_threshold`` without one); once the change has
+        stayed beyond it for ``load_change_persist_s``, a real load change, f for the rest of
+        the operation.
         Otherwise f. See ``LevelFilterSettings.hold_during_operation``.
         """
         if (not self.s.hold_during_operation or self._f_pre is None or self._load_seen
