@@ -264,60 +264,75 @@ class AlarmManager:
         t = self._advance(state, t_s)
         cfg = self.cfg
         lim = state.limits
+        latches = state.latches
         events: list[AlarmEvent] = []
+        # (a code neither raised nor to be raised is not evaluated in full: ``_evaluate``
+        # would only restart its raise timer; its messages are not built)
 
         if _finite(hook_load_N):
             rated = lim.rated_capacity_N
             high = cfg.overload_fraction * rated
             low = cfg.overload_clear_fraction * rated
             load = float(hook_load_N)
-            self._evaluate(
-                events, state, crane, "OVERLOAD", t, Level.ERROR,
-                raise_now=load > high, hold_now=load >= low, value=load,
-                limit=high, clear_limit=low,
-                raise_msg=lambda: (
-                    f"hook load {self._t(load):.0f} t above {100 * cfg.overload_fraction:.0f} % "
-                    f"of rated {self._t(rated):.0f} t"
-                ),
-                clear_msg=lambda: (
-                    f"hook load {self._t(load):.0f} t back below "
-                    f"{100 * cfg.overload_clear_fraction:.0f} % of rated {self._t(rated):.0f} t "
-                    f"({self._t(low):.0f} t)"
-                ),
-            )
+            latch = latches["OVERLOAD"]
+            if load > high or latch.active:
+                self._evaluate(
+                    events, state, crane, "OVERLOAD", t, Level.ERROR,
+                    raise_now=load > high, hold_now=load >= low, value=load,
+                    limit=high, clear_limit=low,
+                    raise_msg=lambda: (
+                        f"hook load {self._t(load):.0f} t above "
+                        f"{100 * cfg.overload_fraction:.0f} % of rated {self._t(rated):.0f} t"
+                    ),
+                    clear_msg=lambda: (
+                        f"hook load {self._t(load):.0f} t back below "
+                        f"{100 * cfg.overload_clear_fraction:.0f} % of rated "
+                        f"{self._t(rated):.0f} t ({self._t(low):.0f} t)"
+                    ),
+                )
+            else:   # not raised, not to raise: only its raise timer restarts
+                latch.true_since = None
         if _finite(daf):
             value = float(daf)
             design = cfg.daf_design
             low = design - self.daf_clear_margin
-            self._evaluate(
-                events, state, crane, "DAF_EXCEEDED", t, Level.WARN,
-                raise_now=value > design, hold_now=value >= low, value=value,
-                limit=design, clear_limit=low,
-                raise_msg=lambda: (
-                    f"dynamic amplification factor {value:.3f} above the design value "
-                    f"{design:.2f} (window {cfg.daf_window_s:g} s)"
-                ),
-                clear_msg=lambda: (
-                    f"dynamic amplification factor {value:.3f} back below {low:.2f} "
-                    f"(design {design:.2f} - margin {self.daf_clear_margin:g})"
-                ),
-            )
+            latch = latches["DAF_EXCEEDED"]
+            if value > design or latch.active:
+                self._evaluate(
+                    events, state, crane, "DAF_EXCEEDED", t, Level.WARN,
+                    raise_now=value > design, hold_now=value >= low, value=value,
+                    limit=design, clear_limit=low,
+                    raise_msg=lambda: (
+                        f"dynamic amplification factor {value:.3f} above the design value "
+                        f"{design:.2f} (window {cfg.daf_window_s:g} s)"
+                    ),
+                    clear_msg=lambda: (
+                        f"dynamic amplification factor {value:.3f} back below {low:.2f} "
+                        f"(design {design:.2f} - margin {self.daf_clear_margin:g})"
+                    ),
+                )
+            else:   # not raised, not to raise: only its raise timer restarts
+                latch.true_since = None
         if _finite(min_tension_N):
             tension = float(min_tension_N)
             slack = cfg.slack_min_tension_N
-            self._evaluate(
-                events, state, crane, "SLACK_WIRE", t, Level.ERROR,
-                raise_now=tension < slack, hold_now=tension < slack, value=tension,
-                limit=slack, clear_limit=slack,
-                raise_msg=lambda: (
-                    f"minimum fall tension {tension / 1e3:.1f} kN below the slack limit "
-                    f"{slack / 1e3:.1f} kN"
-                ),
-                clear_msg=lambda: (
-                    f"minimum fall tension {tension / 1e3:.1f} kN back above the slack limit "
-                    f"{slack / 1e3:.1f} kN"
-                ),
-            )
+            latch = latches["SLACK_WIRE"]
+            if tension < slack or latch.active:
+                self._evaluate(
+                    events, state, crane, "SLACK_WIRE", t, Level.ERROR,
+                    raise_now=tension < slack, hold_now=tension < slack, value=tension,
+                    limit=slack, clear_limit=slack,
+                    raise_msg=lambda: (
+                        f"minimum fall tension {tension / 1e3:.1f} kN below the slack limit "
+                        f"{slack / 1e3:.1f} kN"
+                    ),
+                    clear_msg=lambda: (
+                        f"minimum fall tension {tension / 1e3:.1f} kN back above the slack limit "
+                        f"{slack / 1e3:.1f} kN"
+                    ),
+                )
+            else:   # not raised, not to raise: only its raise timer restarts
+                latch.true_since = None
         if _finite(pin_difference_N) and _finite(predicted_pin_difference_N) and _finite(
             static_load_N
         ):
@@ -327,65 +342,78 @@ class AlarmManager:
             share = abs(float(static_load_N)) * lim.pin_force_per_hook_load
             by_share = cfg.sensor_disagree_fraction * share
             limit = max(by_share, lim.pin_difference_floor_N)
-            if by_share >= lim.pin_difference_floor_N:
-                why = (f"{100 * cfg.sensor_disagree_fraction:g} % of the per-pin static force "
-                       f"{share / 1e3:.1f} kN")
-            else:
-                why = "pin noise floor"
-            self._evaluate(
-                events, state, crane, "SENSOR_DISAGREE", t, Level.WARN,
-                raise_now=deviation > limit, hold_now=deviation > limit, value=deviation,
-                limit=limit, clear_limit=limit,
-                raise_msg=lambda: (
-                    f"load pins differ by {measured / 1e3:.1f} kN, {deviation / 1e3:.1f} kN "
-                    f"more than the modelled {predicted / 1e3:.1f} kN "
-                    f"(limit {limit / 1e3:.1f} kN = {why})"
-                ),
-                clear_msg=lambda: (
-                    f"load pins agree again: {deviation / 1e3:.1f} kN from the modelled "
-                    f"difference (limit {limit / 1e3:.1f} kN)"
-                ),
-            )
+            latch = latches["SENSOR_DISAGREE"]
+            if deviation > limit or latch.active:
+                if by_share >= lim.pin_difference_floor_N:
+                    why = (f"{100 * cfg.sensor_disagree_fraction:g} % of the per-pin static "
+                           f"force {share / 1e3:.1f} kN")
+                else:
+                    why = "pin noise floor"
+                self._evaluate(
+                    events, state, crane, "SENSOR_DISAGREE", t, Level.WARN,
+                    raise_now=deviation > limit, hold_now=deviation > limit, value=deviation,
+                    limit=limit, clear_limit=limit,
+                    raise_msg=lambda: (
+                        f"load pins differ by {measured / 1e3:.1f} kN, {deviation / 1e3:.1f} kN "
+                        f"more than the modelled {predicted / 1e3:.1f} kN "
+                        f"(limit {limit / 1e3:.1f} kN = {why})"
+                    ),
+                    clear_msg=lambda: (
+                        f"load pins agree again: {deviation / 1e3:.1f} kN from the modelled "
+                        f"difference (limit {limit / 1e3:.1f} kN)"
+                    ),
+                )
+            else:   # not raised, not to raise: only its raise timer restarts
+                latch.true_since = None
         if _finite(residual_N) and _finite(residual_sigma_N) and residual_sigma_N > 0:
             residual = float(residual_N)
             limit = cfg.divergence_sigma * float(residual_sigma_N)
             latch = state.latches["MODEL_DIVERGENCE"]
-            clear_delay = max(cfg.latch_time_s, 0.5 * cfg.divergence_time_s)
             over = abs(residual) > limit
-            since = latch.true_since if (over and latch.true_since is not None) else t
-            self._evaluate(
-                events, state, crane, "MODEL_DIVERGENCE", t, Level.WARN,
-                raise_now=over, hold_now=over, value=abs(residual),
-                limit=limit, clear_limit=limit,
-                raise_delay=cfg.divergence_time_s, clear_delay=clear_delay,
-                raise_msg=lambda: (
-                    f"model residual {residual / 1e3:.1f} kN beyond {cfg.divergence_sigma:g} "
-                    f"sigma ({limit / 1e3:.1f} kN) for {t - since:.1f} s"
-                ),
-                clear_msg=lambda: (
-                    f"model residual {residual / 1e3:.1f} kN within {cfg.divergence_sigma:g} "
-                    f"sigma ({limit / 1e3:.1f} kN) for {clear_delay:.1f} s"
-                ),
-            )
+            if over or latch.active:
+                clear_delay = max(cfg.latch_time_s, 0.5 * cfg.divergence_time_s)
+                since = latch.true_since if (over and latch.true_since is not None) else t
+                self._evaluate(
+                    events, state, crane, "MODEL_DIVERGENCE", t, Level.WARN,
+                    raise_now=over, hold_now=over, value=abs(residual),
+                    limit=limit, clear_limit=limit,
+                    raise_delay=cfg.divergence_time_s, clear_delay=clear_delay,
+                    raise_msg=lambda: (
+                        f"model residual {residual / 1e3:.1f} kN beyond {cfg.divergence_sigma:g} "
+                        f"sigma ({limit / 1e3:.1f} kN) for {t - since:.1f} s"
+                    ),
+                    clear_msg=lambda: (
+                        f"model residual {residual / 1e3:.1f} kN within {cfg.divergence_sigma:g} "
+                        f"sigma ({limit / 1e3:.1f} kN) for {clear_delay:.1f} s"
+                    ),
+                )
+            else:   # not raised, not to raise: only its raise timer restarts
+                latch.true_since = None
         if _finite(friction_scale) and friction_bounds is not None:
             scale = float(friction_scale)
             lo, hi = friction_bounds
             out = not lo <= scale <= hi
-            limit = hi if scale > hi else lo
-            self._evaluate(
-                events, state, crane, "FRICTION_ABNORMAL", t, Level.WARN,
-                raise_now=out, hold_now=out, value=scale, limit=limit, clear_limit=limit,
-                raise_msg=lambda: (
-                    f"learned sheave friction x{scale:.2f} of the config's, outside "
-                    f"{lo:g}-{hi:g}: inspect the sheaves (seized sheave, lubrication)"
-                ),
-                clear_msg=lambda: (
-                    f"learned sheave friction x{scale:.2f} of the config's, back inside "
-                    f"{lo:g}-{hi:g}"
-                ),
-            )
-        self._step_invalid(events, state, crane, t, ())
-        events.sort(key=lambda e: ALARM_CODES.index(e.code))
+            latch = latches["FRICTION_ABNORMAL"]
+            if out or latch.active:
+                limit = hi if scale > hi else lo
+                self._evaluate(
+                    events, state, crane, "FRICTION_ABNORMAL", t, Level.WARN,
+                    raise_now=out, hold_now=out, value=scale, limit=limit, clear_limit=limit,
+                    raise_msg=lambda: (
+                        f"learned sheave friction x{scale:.2f} of the config's, outside "
+                        f"{lo:g}-{hi:g}: inspect the sheaves (seized sheave, lubrication)"
+                    ),
+                    clear_msg=lambda: (
+                        f"learned sheave friction x{scale:.2f} of the config's, back inside "
+                        f"{lo:g}-{hi:g}"
+                    ),
+                )
+            else:   # not raised, not to raise: only its raise timer restarts
+                latch.true_since = None
+        if latches["INPUT_INVALID"].active:   # (nothing to advance while it is not raised)
+            self._step_invalid(events, state, crane, t, ())
+        if len(events) > 1:
+            events.sort(key=lambda e: ALARM_CODES.index(e.code))
         return events
 
     def update_inputs(
@@ -423,7 +451,11 @@ class AlarmManager:
         for name, state in self._cranes.items():
             t = self._advance(state, t_s)
             crane_events: list[AlarmEvent] = []
-            if stale_list is not None:
+            if (stale_list is not None and not stale_list
+                    and not state.latches["SENSOR_STALE"].active):
+                # nothing stale and not raised: only its raise timer restarts (``_evaluate``)
+                state.latches["SENSOR_STALE"].true_since = None
+            elif stale_list is not None:
                 mine = [(s, age) for s, age in stale_list if s.crane is None or s.crane == name]
                 worst = max((age for _, age in mine), default=0.0)
                 names = ", ".join(str(s) for s, _ in mine)
@@ -438,8 +470,10 @@ class AlarmManager:
                         f"all inputs of crane {n} fresh again (timeout {timeout:g} s)"
                     ),
                 )
-            self._step_invalid(crane_events, state, name, t, by_crane[name])
-            crane_events.sort(key=lambda e: ALARM_CODES.index(e.code))
+            if by_crane[name] or state.latches["INPUT_INVALID"].active:
+                self._step_invalid(crane_events, state, name, t, by_crane[name])
+            if len(crane_events) > 1:
+                crane_events.sort(key=lambda e: ALARM_CODES.index(e.code))
             events.extend(crane_events)
         return events
 

@@ -249,6 +249,7 @@ class _Crane:
     mode: int = 0
     judge: object = None            # the attribution's verdict on an operation under way
     carry_static_N: float = float("nan")  # the static load the model carries [N]
+    fresh: dict = field(default_factory=dict)  # this tick's pins within ``pin_max_age_s``
 
 
 class Estimator:
@@ -375,7 +376,8 @@ class Estimator:
             check = self.validator.check_crane_state(sample)
         else:
             raise TypeError(f"not a sample: {type(sample).__name__}")
-        self._pending_issues += list(check.issues)
+        if check.issues:
+            self._pending_issues += check.issues
         if check.accepted:
             # equal stamps: crane states, then pins, then the MRU sample (the tick) last, so a
             # tick at t uses every input stamped t whatever order they arrived in
@@ -626,51 +628,57 @@ class Estimator:
 
     def _estimate(self, c: _Crane, t: float, model: PlantOutput) -> HookLoadEstimateRecord:
         s = self.settings
-        f_static_model = (model.hook_static_N + c.block_weight_N) / c.falls
+        falls = c.falls
+        f_static_model = (model.hook_static_N + c.block_weight_N) / falls
         # 1. fuse the pin samples that arrived since the last tick, each at its own stamp
-        operating = self._operating(c)
+        operating = self._winch_mode(c) != WINCH_IDLE
         if operating and not c.was_operating:
             self._apply_friction(c)
         c.was_operating = operating
         filt = c.filter
-        for p in c.pending:
-            m = self._model_at(c, p.t_s)
-            if m is None or not 1 <= p.sensor_id <= min(c.n_sensors, m.pin_wire_force_N.size):
-                continue
-            f_model = m.fall_force_N / c.falls
-            ci = m.pin_wire_force_N[p.sensor_id - 1] / f_model
-            dyn = f_model - f_static_model
-            wire = 0.5 * p.pin_force_N / c.cos_beta
-            # the pin's static wire force: the measured one less the model's dynamic part
-            # (the friction ratio applies to the dynamic part too)
-            z = wire - ci * dyn
-            r = c.noise_wire_N ** 2 + (s.dynamic_uncertainty * ci * dyn) ** 2 + 1.0
-            bi = filt.b(p.sensor_id)
-            implied = z / (ci * bi) if ci * bi > 0 else float("nan")
-            sig_rel = (math.sqrt(r / (ci * bi) ** 2 + filt.f_var) / filt.f
-                       if ci * bi > 0 and filt.f > 0 else 0.0)
-            verdict = c.gate.check(p.t_s, p.sensor_id, p.pin_force_N, implied, filt.f, sig_rel,
-                                   operating or filt.awaiting_attribution)
-            if not verdict.accept:
-                self._gate_issues.append(InputIssue(
-                    p.t_s, Source("pin", c.name, p.sensor_id), c.name, "pin_force_N",
-                    f"{verdict.reason}: held out", verdict.deviation, verdict.limit))
-                continue
-            norm = filt.update(p.t_s, p.sensor_id, ci, z, r, operating)
-            # the innovations' own scale: where the model's dynamics or friction state differ
-            # from the crane's more than the filter assumes, the sigma widens with them
-            if math.isfinite(norm):
-                dt = p.t_s - c.nis_t if math.isfinite(c.nis_t) else 0.0
-                a = min(max(dt, 0.0) / s.innovation_window_s, 1.0)
-                c.nis += a * (min(norm * norm, 100.0) - c.nis)
-                c.nis_t = p.t_s
-        c.pending.clear()
-        if c.gate.persistent_change(t):
+        gate = c.gate
+        at = {}     # the model at a pin's stamp (the history does not change in here)
+        if c.pending:
+            noise_var = c.noise_wire_N ** 2
+            for p in c.pending:
+                ts, sid = p.t_s, p.sensor_id
+                m = at[ts] = self._model_at(c, ts)
+                if m is None or not 1 <= sid <= min(c.n_sensors, m.pin_wire_force_N.size):
+                    continue
+                f_model = m.fall_force_N / falls
+                ci = m.pin_wire_force_N[sid - 1] / f_model
+                dyn = f_model - f_static_model
+                wire = 0.5 * p.pin_force_N / c.cos_beta
+                # the pin's static wire force: the measured one less the model's dynamic part
+                # (the friction ratio applies to the dynamic part too)
+                z = wire - ci * dyn
+                r = noise_var + (s.dynamic_uncertainty * ci * dyn) ** 2 + 1.0
+                cb = ci * filt.b(sid)
+                f = filt.f
+                implied = z / cb if cb > 0 else float("nan")
+                sig_rel = math.sqrt(r / cb ** 2 + filt.f_var) / f if cb > 0 and f > 0 else 0.0
+                verdict = gate.check(ts, sid, p.pin_force_N, implied, f, sig_rel,
+                                     operating or filt.awaiting_attribution)
+                if not verdict.accept:
+                    self._gate_issues.append(InputIssue(
+                        ts, Source("pin", c.name, sid), c.name, "pin_force_N",
+                        f"{verdict.reason}: held out", verdict.deviation, verdict.limit))
+                    continue
+                norm = filt.update(ts, sid, ci, z, r, operating)
+                # the innovations' own scale: where the model's dynamics or friction state
+                # differ from the crane's more than the filter assumes, the sigma widens
+                if math.isfinite(norm):
+                    dt = ts - c.nis_t if math.isfinite(c.nis_t) else 0.0
+                    a = min(max(dt, 0.0) / s.innovation_window_s, 1.0)
+                    c.nis += a * (min(norm * norm, 100.0) - c.nis)
+                    c.nis_t = ts
+            c.pending.clear()
+        if gate.persistent_change(t):
             # every pin has shown another level for longer than any glitch: a real change
-            filt.reseed(c.gate.accepted_level(), 0.003)
+            filt.reseed(gate.accepted_level(), 0.003)
         pins_model = model.pin_wire_force_N.tolist()
         n_pins = min(c.n_sensors, len(pins_model))
-        f_now = model.fall_force_N / c.falls
+        f_now = model.fall_force_N / falls
         c_model = (_short_mean(pins_model[:n_pins]) / f_now
                    if f_now > 0 and n_pins else None)
         if c.fold_from is not None and c_model is not None and math.isfinite(c.fold_from):
@@ -688,45 +696,49 @@ class Estimator:
             # and what the passage from one stick-slip state to the other left in it
             step = max(abs(c_model - 1.0), s.operating_step_floor)
             p_static += (f_static * s.operating_sigma_rel * step) ** 2
-        static = f_static * c.falls - c.block_weight_N
+        static = f_static * falls - c.block_weight_N
         # the model carries the filter's level, held or not: its load follows the crane's
-        c.carry_static_N = filt.f * c.falls - c.block_weight_N
+        c.carry_static_N = filt.f * falls - c.block_weight_N
         scale = static / model.hook_static_N if model.hook_static_N > 0 else 1.0
         dyn_hook = scale * (model.hook_load_N - model.hook_static_N)
         hook = static + dyn_hook
-        sigma = (math.sqrt(p_static * c.falls ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2)
+        sigma = (math.sqrt(p_static * falls ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2)
                  * math.sqrt(max(c.nis, 1.0)))
         # 3. readings: PLC, friction-corrected, live correction factor, residual
-        f_model = model.fall_force_N / c.falls
-        fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= s.pin_max_age_s}
-        plc_pins = [p for p in fresh.values()]          # the PLC reads what the pins say
-        fresh = {sid: p for sid, p in fresh.items() if not c.gate.held_out(sid)}
-        corr, wires, resid = [], [], []
+        f_model = f_now
+        max_age = s.pin_max_age_s
+        fresh = c.fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= max_age}
+        plc_pins = list(fresh.values())                 # the PLC reads what the pins say
+        fresh = {sid: p for sid, p in fresh.items() if not gate.held_out(sid)}
+        b = [filt.b(sid) for sid in range(1, c.n_sensors + 1)]
+        corr, resid = [], []
         fs = f_static / f_static_model if f_static_model > 0 else 1.0
+        n_model = len(pins_model)
         for sid in range(1, c.n_sensors + 1):
             p = fresh.get(sid)
-            if p is None or sid > len(pins_model):
+            if p is None or sid > n_model:
                 corr.append(float("nan"))
                 continue
-            ci = pins_model[sid - 1] / f_model * filt.b(sid)
+            bi = b[sid - 1]
+            ci = pins_model[sid - 1] / f_model * bi
             wire = 0.5 * p.pin_force_N / c.cos_beta
             corr.append(wire / ci)
-            m_at = self._model_at(c, p.t_s) or model
-            resid.append(wire - fs * filt.b(sid) * m_at.pin_wire_force_N[sid - 1])
+            m_at = (at[p.t_s] if p.t_s in at else self._model_at(c, p.t_s)) or model
+            resid.append(wire - fs * bi * m_at.pin_wire_force_N[sid - 1])
         good = [x for x in corr if math.isfinite(x)]
         block_part = model.fall_force_N - model.hook_load_N  # block weight + inertia
-        corrected = (_short_mean(good) * c.falls - block_part) if good else float("nan")
+        corrected = (_short_mean(good) * falls - block_part) if good else float("nan")
         wires = [0.5 * p.pin_force_N / c.cos_beta for p in plc_pins]
-        plc = (c.plc_cf * _short_sum(wires) * c.falls / c.n_sensors - c.block_weight_N
+        plc = (c.plc_cf * _short_sum(wires) * falls / c.n_sensors - c.block_weight_N
                if len(wires) == c.n_sensors else float("nan"))
-        mean_pin = (_short_mean([pins_model[i] * filt.b(i + 1) for i in range(n_pins)])
+        mean_pin = (_short_mean([pins_model[i] * b[i] for i in range(n_pins)])
                     if n_pins else float("nan"))
         cf = f_model / mean_pin if mean_pin > 0 else float("nan")
-        per = c.falls / c.n_sensors
+        per = falls / c.n_sensors
         residual = _short_sum(resid) * per if resid else float("nan")
         c.last_residual_sigma_N = math.sqrt(
             len(resid) * (c.noise_wire_N * per) ** 2 + (s.dynamic_uncertainty * dyn_hook) ** 2
-            + p_static * c.falls ** 2) if resid else float("nan")
+            + p_static * falls ** 2) if resid else float("nan")
         # 4. dynamic amplification over the window
         # each tick's hook load over its own static load: a change of the static estimate
         # (an operation, a load change) is not an amplification
@@ -777,7 +789,7 @@ class Estimator:
 
     def _crane_alarms(self, c: _Crane, t: float, rec: HookLoadEstimateRecord,
                       model: PlantOutput) -> list[AlarmEvent]:
-        fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= self.settings.pin_max_age_s}
+        fresh = c.fresh     # (this tick's, from ``_estimate``)
         diff = pred = None
         if 1 in fresh and 2 in fresh and model.pin_wire_force_N.size >= 2:
             diff = fresh[1].pin_force_N - fresh[2].pin_force_N

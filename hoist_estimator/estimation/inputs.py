@@ -312,6 +312,14 @@ class InputValidator:
             self._tracks[Source("state", name)] = _Track(name, spec.state_rate_hz)
             for sid in spec.sensor_ids:
                 self._tracks[Source("pin", name, sid)] = _Track(name, spec.pin_rate_hz)
+        # the configured sources by (crane, sensor id) and crane (str and int keys only), and
+        # the run-ahead stamps held now: a sample's usual checks without per-sample objects
+        self._pin_src = {(src.crane, src.sensor_id): src for src in self._tracks
+                         if src.kind == "pin" and type(src.crane) is str
+                         and type(src.sensor_id) is int}
+        self._state_src = {src.crane: src for src in self._tracks
+                           if src.kind == "state" and type(src.crane) is str}
+        self._n_held = 0
 
     # ----------------------------------------------------------------------------------------
 
@@ -413,8 +421,26 @@ class InputValidator:
         """
         lim = self.limits
         src = MRU_SOURCE
-        issues: list[InputIssue] = []
         t = sample.t_s
+        # the usual sample (plain finite floats in range): no issue to collect
+        heave, roll, pitch = sample.heave_m, sample.roll_rad, sample.pitch_rad
+        v3, v4, v5 = sample.heave_rate, sample.roll_rate, sample.pitch_rate
+        a0, a1, a2 = sample.heave_accel, sample.roll_accel, sample.pitch_accel
+        if (type(heave) is float and type(roll) is float and type(pitch) is float
+                and type(v3) is float and type(v4) is float and type(v5) is float
+                and type(a0) is float and type(a1) is float and type(a2) is float
+                and _isfinite(heave) and _isfinite(roll) and _isfinite(pitch)
+                and _isfinite(v3) and _isfinite(v4) and _isfinite(v5)
+                and (_isnan(a0) or _isfinite(a0)) and (_isnan(a1) or _isfinite(a1))
+                and (_isnan(a2) or _isfinite(a2))
+                and not abs(heave) > lim.heave_max_m and not abs(roll) > lim.roll_max_rad
+                and not abs(pitch) > lim.pitch_max_rad):
+            if not (_isnan(a0) or _isnan(a1) or _isnan(a2)):
+                return self._finish(src, t, [], ())
+            return self._finish(src, t, [], tuple(
+                name for name, a in (("heave_accel", a0), ("roll_accel", a1),
+                                     ("pitch_accel", a2)) if _isnan(a)))
+        issues: list[InputIssue] = []
         add = _Collector(issues, t, src, None)
         for name, unit in (
             ("heave_m", "m"),
@@ -448,6 +474,14 @@ class InputValidator:
         ``[pin_force_min_N, pin_force_max_factor x rated_pin_force_N]``.
         """
         lim = self.limits
+        crane, sid, force = sample.crane, sample.sensor_id, sample.pin_force_N
+        if type(crane) is str and type(sid) is int and type(force) is float:
+            # the usual sample: a configured pin, a finite force in range
+            src = self._pin_src.get((crane, sid))
+            if (src is not None and _isfinite(force) and not force < lim.pin_force_min_N
+                    and not force > lim.pin_force_max_factor
+                    * self._cranes[crane].rated_pin_force_N):
+                return self._finish(src, sample.t_s, [], ())
         src = Source("pin", sample.crane, sample.sensor_id)
         t = sample.t_s
         spec = self._cranes.get(sample.crane)
@@ -495,6 +529,24 @@ class InputValidator:
         finite speed per winch with ``|speed| <= winch_speed_max_m_s``.
         """
         lim = self.limits
+        crane = sample.crane
+        if type(crane) is str and (src := self._state_src.get(crane)) is not None:
+            # the usual sample: plain finite floats in range, one payout and speed per winch
+            boom, slew = sample.boom_angle_rad, sample.slew_angle_rad
+            length = sample.hoist_length_m
+            pay, speed = sample.winch_payout_m, sample.winch_speed_m_s
+            n = self._cranes[crane].n_winches
+            v_max = lim.winch_speed_max_m_s
+            if (type(boom) is float and type(slew) is float and type(length) is float
+                    and type(pay) is tuple and type(speed) is tuple
+                    and len(pay) == n and len(speed) == n
+                    and _isfinite(boom) and lim.boom_angle_min_rad < boom < lim.boom_angle_max_rad
+                    and _isfinite(slew) and _isfinite(length)
+                    and 0.0 < length <= lim.hoist_length_max_m
+                    and all(type(x) is float and _isfinite(x) for x in pay)
+                    and all(type(x) is float and _isfinite(x) and not abs(x) > v_max
+                            for x in speed)):
+                return self._finish(src, sample.t_s, [], ())
         src = Source("state", sample.crane)
         t = sample.t_s
         spec = self._cranes.get(sample.crane)
@@ -670,6 +722,8 @@ class InputValidator:
             if not confirmed:
                 if track.held_s is not None:
                     track.counts.held += 1  # superseded by this one
+                else:
+                    self._n_held += 1
                 track.held_s = t
                 return InputCheck(False, src, (), held=True, lead_s=lead,
                                   not_provided=not_provided)
@@ -699,14 +753,17 @@ class InputValidator:
     def _decide_held(self, t: float) -> tuple[InputIssue, ...]:
         """After a sample stamped ``t`` was accepted: reject the held stamps still more than
         ``max_lead_s`` ahead of the inputs' time, drop those that are not any more."""
-        issues = []
         ref = self.input_time_s()
+        if not self._n_held:
+            return ()
+        issues = []
         bound = self.limits.max_lead_s
         for src, track in self._tracks.items():
             th = track.held_s
             if th is None:
                 continue
             track.held_s = None
+            self._n_held -= 1
             lead = th - ref
             if lead > bound + _TIME_EPS_S:
                 track.counts.rejected += 1
@@ -759,6 +816,10 @@ class _Collector:
     def unknown_crane(self, crane: object, cranes: Iterable[str]) -> None:
         known = ", ".join(repr(c) for c in cranes)
         self.issue("crane", f"unknown crane {crane!r} (configured: {known})")
+
+
+_isfinite = math.isfinite
+_isnan = math.isnan
 
 
 def _is_finite(value: object) -> bool:

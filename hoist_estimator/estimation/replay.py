@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import operator
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, fields
@@ -58,10 +59,94 @@ def _state_samples(s) -> Iterator[CraneStateSample]:
 
 def recording_samples(rec: Recording) -> Iterator[MruSample | PinSample | CraneStateSample]:
     """Every sensor sample of a recording as estimator inputs, merged in stamp order."""
+    merged = _sorted_samples(rec)
+    if merged is not None:
+        return merged
     streams = [] if rec.mru is None else [_mru_samples(rec.mru)]
     streams += [_pin_samples(p) for p in rec.pins]
     streams += [_state_samples(s) for s in rec.states]
     return heapq.merge(*streams, key=lambda x: x.t_s)
+
+
+#: Samples of the longest stream per block of :func:`_sorted_samples` (bounds its memory).
+_BLOCK = 4096
+
+
+def _columns_ok(n: int, *columns, rows: int = 1) -> bool:
+    """Numeric arrays of at least ``n`` values (``rows == 1``) or rows (2-D), as the
+    generators above index them."""
+    for x in columns:
+        if not isinstance(x, np.ndarray) or x.dtype.kind not in "fiu":
+            return False
+        if (x.ndim != (1 if rows == 1 else 2)) or x.shape[0] < n:
+            return False
+    return True
+
+
+def _sorted_samples(rec: Recording) -> Iterator[MruSample | PinSample | CraneStateSample] | None:
+    """:func:`recording_samples` without a heap where every stream's stamps are numbers in
+    order (no NaN), None otherwise. ``heapq.merge`` then gives the samples by stamp, equal
+    stamps in stream order, each stream in its own order: a stable sort of the streams one
+    after the other. That sort is taken block by block of stamps (at most ``_BLOCK`` samples of
+    the longest stream each), and each block's samples are built from its values as floats
+    (``float`` of each, as the generators above do), so memory does not grow with the bag."""
+    streams = []    # (stamps, make(lo, hi) -> the samples lo..hi - 1)
+    if rec.mru is not None:
+        m = rec.mru
+        cols = (m.t_s, m.heave_m, m.roll_rad, m.pitch_rad, m.heave_rate, m.roll_rate,
+                m.pitch_rate, m.heave_accel, m.roll_accel, m.pitch_accel)
+        if not _columns_ok(m.t_s.size, *cols):
+            return None
+        streams.append((m.t_s, lambda lo, hi, cols=cols: list(map(
+            MruSample, *(np.asarray(x[lo:hi], dtype=float).tolist() for x in cols)))))
+    for p in rec.pins:
+        if not _columns_ok(p.t_s.size, p.t_s, p.pin_force_N):
+            return None
+        streams.append((p.t_s, lambda lo, hi, p=p: [
+            PinSample(t, p.crane, p.sensor_id, f) for t, f in zip(
+                np.asarray(p.t_s[lo:hi], dtype=float).tolist(),
+                np.asarray(p.pin_force_N[lo:hi], dtype=float).tolist())]))
+    for st in rec.states:
+        n = st.t_s.size
+        if not (_columns_ok(n, st.t_s, st.boom_angle_rad, st.slew_angle_rad, st.hoist_length_m)
+                and _columns_ok(n, st.winch_payout_m, st.winch_speed_m_s, rows=2)):
+            return None
+
+        def make(lo, hi, st=st):
+            t, boom, slew, length, pay, speed = (
+                np.asarray(x[lo:hi], dtype=float).tolist()
+                for x in (st.t_s, st.boom_angle_rad, st.slew_angle_rad, st.hoist_length_m,
+                          st.winch_payout_m, st.winch_speed_m_s))
+            return [CraneStateSample(t[k], st.crane, boom[k], slew[k], length[k],
+                                     tuple(pay[k]), tuple(speed[k])) for k in range(len(t))]
+        streams.append((st.t_s, make))
+    keys = [np.asarray(t, dtype=float) for t, _ in streams]
+    for k in keys:
+        if k.size and (np.isnan(k[0]) or not bool(np.all(k[1:] >= k[:-1]))):
+            return None
+    if not streams:
+        return iter(())
+    longest = max(keys, key=len)
+    edges = longest[_BLOCK::_BLOCK].tolist()
+
+    def samples():
+        lo = [0] * len(streams)
+        for j in range(len(edges) + 1):
+            block, block_keys = [], []
+            for i, ((_, make), k) in enumerate(zip(streams, keys)):
+                # this block: the stamps before the next edge (the rest in the last block)
+                hi = int(np.searchsorted(k, edges[j], "left")) if j < len(edges) else k.size
+                if hi > lo[i]:
+                    block += make(lo[i], hi)
+                    block_keys.append(k[lo[i]:hi])
+                    lo[i] = hi
+            if not block:
+                continue
+            order = np.argsort(np.concatenate(block_keys), kind="stable").tolist()
+            for q in order:
+                yield block[q]
+
+    return samples()
 
 
 @dataclass
@@ -127,7 +212,7 @@ def replay(cfg: Config, rec: Recording, *, plant: Plant | None = None,
         for f in fields(HookLoadEstimateRecord):
             if f.name == "crane":
                 continue
-            vals = [getattr(r, f.name) for r in recs]
+            vals = list(map(operator.attrgetter(f.name), recs))
             arrays[f.name] = np.array(vals, dtype=float) if vals else np.zeros(0)
         result.estimates[crane] = arrays
     if progress is not None:
@@ -156,10 +241,11 @@ def replay_stream(cfg: Config, samples: Iterable[MruSample | PinSample | CraneSt
         Called every 2000 samples with the current sample's stamp [s].
     """
     est = Estimator(cfg, plant, settings, learned)
+    push, process = est.push, est.process
     n = 0
     for sample in samples:
-        est.push(sample)
-        out = est.process()
+        push(sample)
+        out = process()
         if on_output is not None and (out.estimates or out.alarms or out.issues):
             on_output(out)
         n += 1
