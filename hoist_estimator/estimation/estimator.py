@@ -72,6 +72,8 @@ def _short_sum(values) -> float:
     """``float(np.sum(values))`` of a short sequence of floats, without numpy's per-call cost:
     below 8 elements numpy adds them one after the other, as here (same bits)."""
     n = len(values)
+    if n == 2:
+        return float(values[0]) + float(values[1])
     if n >= 8:
         return float(np.sum(values))
     total = 0.0

@@ -314,11 +314,13 @@ class InputValidator:
                 self._tracks[Source("pin", name, sid)] = _Track(name, spec.pin_rate_hz)
         # the configured sources by (crane, sensor id) and crane (str and int keys only), and
         # the run-ahead stamps held now: a sample's usual checks without per-sample objects
-        self._pin_src = {(src.crane, src.sensor_id): src for src in self._tracks
+        self._pin_src = {(src.crane, src.sensor_id): (src, track)
+                         for src, track in self._tracks.items()
                          if src.kind == "pin" and type(src.crane) is str
                          and type(src.sensor_id) is int}
-        self._state_src = {src.crane: src for src in self._tracks
+        self._state_src = {src.crane: (src, track) for src, track in self._tracks.items()
                            if src.kind == "state" and type(src.crane) is str}
+        self._mru_track = self._tracks[MRU_SOURCE]
         self._n_held = 0
 
     # ----------------------------------------------------------------------------------------
@@ -436,7 +438,7 @@ class InputValidator:
                 and not abs(heave) > lim.heave_max_m and not abs(roll) > lim.roll_max_rad
                 and not abs(pitch) > lim.pitch_max_rad):
             if not (_isnan(a0) or _isnan(a1) or _isnan(a2)):
-                return self._finish(src, t, [], ())
+                return self._finish(src, t, [], (), self._mru_track)
             return self._finish(src, t, [], tuple(
                 name for name, a in (("heave_accel", a0), ("roll_accel", a1),
                                      ("pitch_accel", a2)) if _isnan(a)))
@@ -477,11 +479,11 @@ class InputValidator:
         crane, sid, force = sample.crane, sample.sensor_id, sample.pin_force_N
         if type(crane) is str and type(sid) is int and type(force) is float:
             # the usual sample: a configured pin, a finite force in range
-            src = self._pin_src.get((crane, sid))
-            if (src is not None and _isfinite(force) and not force < lim.pin_force_min_N
+            known = self._pin_src.get((crane, sid))
+            if (known is not None and _isfinite(force) and not force < lim.pin_force_min_N
                     and not force > lim.pin_force_max_factor
                     * self._cranes[crane].rated_pin_force_N):
-                return self._finish(src, sample.t_s, [], ())
+                return self._finish(known[0], sample.t_s, [], (), known[1])
         src = Source("pin", sample.crane, sample.sensor_id)
         t = sample.t_s
         spec = self._cranes.get(sample.crane)
@@ -530,7 +532,7 @@ class InputValidator:
         """
         lim = self.limits
         crane = sample.crane
-        if type(crane) is str and (src := self._state_src.get(crane)) is not None:
+        if type(crane) is str and (known := self._state_src.get(crane)) is not None:
             # the usual sample: plain finite floats in range, one payout and speed per winch
             boom, slew = sample.boom_angle_rad, sample.slew_angle_rad
             length = sample.hoist_length_m
@@ -546,7 +548,7 @@ class InputValidator:
                     and all(type(x) is float and _isfinite(x) for x in pay)
                     and all(type(x) is float and _isfinite(x) and not abs(x) > v_max
                             for x in speed)):
-                return self._finish(src, sample.t_s, [], ())
+                return self._finish(known[0], sample.t_s, [], (), known[1])
         src = Source("state", sample.crane)
         t = sample.t_s
         spec = self._cranes.get(sample.crane)
@@ -678,10 +680,12 @@ class InputValidator:
         return InputCheck(False, src, tuple(issues))
 
     def _finish(
-        self, src: Source, t: float, issues: list[InputIssue], not_provided: tuple[str, ...]
+        self, src: Source, t: float, issues: list[InputIssue], not_provided: tuple[str, ...],
+        track: _Track | None = None,
     ) -> InputCheck:
-        """Apply the time-order rules, then accept or reject."""
-        track = self._tracks[src]
+        """Apply the time-order rules, then accept or reject (``track``: ``src``'s)."""
+        if track is None:
+            track = self._tracks[src]
         stamp_ok = _is_finite(t)
         if not stamp_ok:
             issues.insert(
@@ -737,13 +741,16 @@ class InputValidator:
         track.last_s = t
         if track.first_s is None:
             track.first_s = t
-        track.recent.append(t)
-        while track.recent and t - track.recent[0] > 2.0 * self.limits.rate_window_s:
-            track.recent.popleft()
-        track.counts.accepted += 1
+        recent = track.recent
+        recent.append(t)
+        span = 2.0 * self.limits.rate_window_s
+        while recent and t - recent[0] > span:
+            recent.popleft()
+        counts = track.counts
+        counts.accepted += 1
         self.accepted_total += 1
         if late:
-            track.counts.late += 1
+            counts.late += 1
         if self._newest_s is None or t > self._newest_s:
             self._newest_s = t
             self._newest_clock_s = self._clock_now()
