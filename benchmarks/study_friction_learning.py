@@ -100,7 +100,14 @@ def run_case(case: dict) -> dict:
         block = cfg.cranes[c].block_mass_kg * cfg.gravity_m_per_s2
         raw = est["plc_load_N"] + block
         a = float(np.sum(raw[ok] * (h[ok] + block)) / np.sum(raw[ok] ** 2))
-        statics = [e for _, e in static_errors_after_operations(res, rec, c)]
+        ops = static_errors_after_operations(res, rec, c)
+        statics = [e for _, e in ops]
+        # the operations that end a load transfer (lift-off, set-down) apart
+        phases = rec.meta.get("phases_s", {})
+        transfer = [(a, b + 1.0) for a, b in (phases.get("transfer"), phases.get("set_down"))
+                    if a is not None] if "transfer" in phases else []
+        free = [e for (t_end, e) in ops[3:] if not any(a <= t_end <= b for a, b in transfer)]
+        set_down = [e for (t_end, e) in ops[3:] if any(a <= t_end <= b for a, b in transfer)]
         fl = res.estimator.friction(c)
         mean_h = float(np.mean(h[late]))
         out["cranes"][c] = {
@@ -108,6 +115,9 @@ def run_case(case: dict) -> dict:
             "mu_kin_error": fl.mu_kin / mk - 1.0, "operations": fl.operations,
             "load_changes": fl.load_changes,
             "static_errors_after_3": statics[3:],
+            "static_errors_free_hanging_after_3": free,
+            "static_errors_transfer_after_3": set_down,
+            "static_load_t": float(np.interp(t[-1], tr.t_s, tr.static_load_N)) / 9.81e3,
             "estimate_rms_percent": 100 * rms(est["hook_load_N"][late] - h[late]) / mean_h,
             "plc_rms_percent": 100 * rms(est["plc_load_N"][late] - h[late]) / mean_h,
             "oracle_cf_rms_percent": 100 * rms(a * raw[late] - block - h[late]) / mean_h,
@@ -137,6 +147,11 @@ def summarise(results: list[dict]) -> str:
             n_ok += (v["estimate_rms_percent"] * 5 <= v["plc_rms_percent"]
                      and v["estimate_rms_percent"] * 2 <= v["oracle_cf_rms_percent"])
     within = sum(abs(e) <= 0.005 for e in statics)
+    free = [e for r in results for v in r["cranes"].values()
+            for e in v.get("static_errors_free_hanging_after_3", [])]
+    trans = [e for r in results for v in r["cranes"].values()
+             for e in v.get("static_errors_transfer_after_3", [])]
+    free_within = sum(abs(e) <= 0.005 for e in free)
     head = ("| seed | scenario | crane | mu_kin x | mu_stat x | Hs [m] | load [t] | learned x (error) | "
             "max static err after op 4+ [%] | est RMS [%] | plc RMS [%] | oracle C_f RMS [%] | "
             "2-sigma coverage | alarms |\n|" + "---|" * 14)
@@ -145,7 +160,11 @@ def summarise(results: list[dict]) -> str:
     cov = [v["coverage_2sigma"] for r in results for v in r["cranes"].values()]
     return (f"{head}\n" + "\n".join(rows) +
             f"\n\nStatic error <= 0.5 % 40 s after an operation (4th on): {within} of "
-            f"{len(statics)} ({100 * within / max(len(statics), 1):.0f} %). Estimate >= 5x better "
+            f"{len(statics)} ({100 * within / max(len(statics), 1):.0f} %)"
+            + (f"; free hanging {free_within} of {len(free)} "
+               f"({100 * free_within / max(len(free), 1):.0f} %), after the set-downs (the hooks "
+               f"carrying block and rigging only) within {100 * max(map(abs, trans)):.1f} %"
+               if trans else "") + ". Estimate >= 5x better "
             f"than plc_load and >= 2x better than the oracle constant C_f: {n_ok} of {n} cranes. "
             f"2-sigma coverage {min(cov):.3f}-{max(cov):.3f}. False alarms: {n_false}.\n")
 

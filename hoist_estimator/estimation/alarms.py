@@ -16,8 +16,10 @@ Codes (``HookLoadAlarm.msg``) and their rules, with ``cfg`` the ``alarms:`` sect
 - ``SLACK_WIRE`` (ERROR): smallest fall/sling tension < slack_min_tension_N; clears at or
   above it.
 - ``SENSOR_DISAGREE`` (WARN): |measured - model-predicted pin1 - pin2 difference| >
-  sensor_disagree_fraction x the per-pin static force (static load x 2 cos(beta) / falls),
-  floored at ``CraneAlarmLimits.pin_difference_floor_N``; clears at or below it.
+  sensor_disagree_fraction x the per-pin static force ((static load + block weight) x
+  2 cos(beta) / falls),
+  floored at ``CraneAlarmLimits.pin_difference_floor_N``, plus ``PREDICTED_DIFFERENCE_SHARE``
+  of the predicted difference's size; clears at or below it.
 - ``SENSOR_STALE`` (STALE): the MRU or one of the crane's own inputs (state, pins) is stale;
   clears when all are fresh.
 - ``INPUT_INVALID`` (WARN): an invalid input concerning the crane; clears once
@@ -71,6 +73,13 @@ DAF_CLEAR_MARGIN = 0.02
 #: so an unloaded crane (static share ~ 0) does not alarm on noise.
 DISAGREE_FLOOR_SIGMAS = 5.0
 
+#: Share of the model-predicted pin difference's size added to the SENSOR_DISAGREE limit [-]:
+#: the split between the two pins comes from the friction of the sheaves between them, and
+#: where the crane's mu_stat / mu_kin is not the config's the model's split is off by up to
+#: half of itself while the winches move and after (a set-down at twice the config's friction
+#: and 0.6 of its ratio in the friction-learning study), with both pins sound.
+PREDICTED_DIFFERENCE_SHARE = 0.5
+
 #: Absolute tolerance on time comparisons [s].
 _TIME_EPS_S = 1e-9
 
@@ -85,15 +94,18 @@ class CraneAlarmLimits:
         Rated hook load [N] (``rated_capacity_t x 1000 x g``).
     pin_force_per_hook_load : float
         Pin force per newton of hook load when the falls share the load equally [-]:
-        ``2 cos(beta) / falls`` (thesis eq. 3.1 and 3.1.2). Times the static load it gives
-        the per-pin static force, the reference of SENSOR_DISAGREE.
+        ``2 cos(beta) / falls`` (thesis eq. 3.1 and 3.1.2). Times the static load and the
+        block's weight it gives the per-pin static force, the reference of SENSOR_DISAGREE.
     pin_difference_floor_N : float
         Smallest SENSOR_DISAGREE limit [N] (noise floor; 0 for none).
+    block_weight_N : float
+        Weight of the main block [N]: the falls carry it with the hook load.
     """
 
     rated_capacity_N: float
     pin_force_per_hook_load: float
     pin_difference_floor_N: float = 0.0
+    block_weight_N: float = 0.0
 
     @classmethod
     def from_crane_config(cls, crane, gravity_m_per_s2: float) -> "CraneAlarmLimits":
@@ -106,6 +118,7 @@ class CraneAlarmLimits:
             rated_capacity_N=crane.rated_capacity_t * 1000.0 * gravity_m_per_s2,
             pin_force_per_hook_load=2.0 * math.cos(crane.pins.beta_rad) / crane.reeving.falls,
             pin_difference_floor_N=DISAGREE_FLOOR_SIGMAS * math.sqrt(2.0) * crane.pins.noise_std_N,
+            block_weight_N=crane.block_mass_kg * gravity_m_per_s2,
         )
 
 
@@ -339,9 +352,10 @@ class AlarmManager:
             measured = float(pin_difference_N)
             predicted = float(predicted_pin_difference_N)
             deviation = abs(measured - predicted)
-            share = abs(float(static_load_N)) * lim.pin_force_per_hook_load
+            share = (abs(float(static_load_N)) + lim.block_weight_N) * lim.pin_force_per_hook_load
             by_share = cfg.sensor_disagree_fraction * share
-            limit = max(by_share, lim.pin_difference_floor_N)
+            model_part = PREDICTED_DIFFERENCE_SHARE * abs(predicted)
+            limit = max(by_share, lim.pin_difference_floor_N) + model_part
             latch = latches["SENSOR_DISAGREE"]
             if deviation > limit or latch.active:
                 if by_share >= lim.pin_difference_floor_N:
@@ -349,6 +363,9 @@ class AlarmManager:
                            f"force {share / 1e3:.1f} kN")
                 else:
                     why = "pin noise floor"
+                if model_part > 0.0:
+                    why += (f" + {100 * PREDICTED_DIFFERENCE_SHARE:g} % of the modelled "
+                            f"{abs(predicted) / 1e3:.1f} kN")
                 self._evaluate(
                     events, state, crane, "SENSOR_DISAGREE", t, Level.WARN,
                     raise_now=deviation > limit, hold_now=deviation > limit, value=deviation,

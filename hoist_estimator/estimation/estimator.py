@@ -252,6 +252,7 @@ class _Crane:
     judge: object = None            # the attribution's verdict on an operation under way
     carry_static_N: float = float("nan")  # the static load the model carries [N]
     fresh: dict = field(default_factory=dict)  # this tick's pins within ``pin_max_age_s``
+    start_level_var: float = 0.0    # relative variance of a level read off neutral at start [-]
 
 
 class Estimator:
@@ -478,6 +479,23 @@ class Estimator:
             c.filter = CraneLoadFilter(f0, sigma * f0, c.n_sensors, self.settings.level)
             c.filter.rule = self._attribution_rule(c)
             c.judge = self._provisional_rule(c)
+            c.start_level_var = 0.0
+            if saved is None and c.filter.rule is not None:
+                # a model started off neutral (a load resting on its support, the winches
+                # having paid out) reads the pins through its own guess of the sheaves'
+                # state and the config's friction: until an operation is attributed, the
+                # crane's c may be anywhere within the model's step at a friction 2 sigma
+                # above the learner's (uniform), plus the friction share of the level
+                model = self.plant.output(c.name)
+                f_model = model.fall_force_N / c.falls
+                n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
+                if f_model > 0 and n_pins:
+                    c0 = float(np.mean(model.pin_wire_force_N[:n_pins])) / f_model
+                    if abs(c0 - 1.0) >= c.friction.settings.min_model_level:
+                        fs = c.friction.settings
+                        wide = abs(c0 - 1.0) * math.exp(
+                            2.0 * fs.sensitivity * c.friction.log_sigma)
+                        c.start_level_var = wide ** 2 / 3.0 + c.friction.level_sigma(c0) ** 2
             if saved is not None:
                 # the crane's sheaves are where they were; the re-settled model's are neutral:
                 # the pin factors carry the crane's correction ratio over the model's new one
@@ -690,6 +708,14 @@ class Estimator:
         # 2. static level and hook load
         f_static = filt.published_level(t, c.judge)
         p_static = filt.f_var
+        if c.start_level_var > 0.0 and not filt.attributed:
+            p_static += c.start_level_var * f_static ** 2
+        # and where the model has not explained the crane's operations since
+        p_static += c.friction.unexplained_var * f_static ** 2
+        if f_static != filt.f:
+            # the level held through an operation: until the operation is attributed, the
+            # level may as well be the one the pins show now (a load change)
+            p_static += (filt.f - f_static) ** 2
         if filt.rule is not None and filt.awaiting_attribution:
             # until the operation is attributed, the level carries the model's friction error,
             # as uncertain as the friction is

@@ -135,6 +135,21 @@ class FrictionLearningSettings:
     learn_level : bool
         Estimate the static level's error together with k (see "The level's own error"
         in the module docstring); off: the level is taken as exact.
+    load_change_step_sigma_rel : float
+        1-sigma of the level after a load change as a fraction of the model's step
+        ``|c_m - 1|`` at its end [-], at least: with k learned, the model's level after a
+        load change still differs from the crane's where mu_stat / mu_kin is not the
+        config's (the learned k is an effective one), the more so the more the wire's tension
+        changed: a set-down at 1.4 x the config's mu_kin and 1.2 x its mu_stat left the model
+        at c 1.045 and the crane at 1.08.
+    unexplained_level_share : float
+        After an operation taken for friction that eq. (1) does not explain (not learned),
+        the published level's relative 1-sigma is at least this share of the gap between the
+        crane's level and the model's [-] (:attr:`FrictionLearner.unexplained_var`, until the
+        next load change; 0: off): a model whose steps miss the crane's by a few percent
+        (mu_stat / mu_kin far from the config's) reads the level with an error of that
+        order. It widens the sigma only: fed to the level's estimate, it let the next
+        operations move a level that was 1.2 % off by 4-6 % in the friction-learning study.
     level_sigma_exact : float
         The level's error is estimated from a load change on (:attr:`FrictionLearner.
         level_learning`) until its relative 1-sigma is below this [-]. A load hung free from
@@ -158,6 +173,8 @@ class FrictionLearningSettings:
     converged_log_sigma: float = 0.06
     alarm_bounds: tuple[float, float] = (0.25, 4.0)
     learn_level: bool = True
+    load_change_step_sigma_rel: float = 0.75
+    unexplained_level_share: float = 0.5
     level_sigma_exact: float = 0.001
 
     def __post_init__(self) -> None:
@@ -238,6 +255,9 @@ class FrictionLearner:
     #: the level's error is being estimated (set by a load change, cleared once its 1-sigma
     #: is below ``settings.level_sigma_exact``)
     level_learning: bool = False
+    #: relative variance of the level that the operations since the last load change left
+    #: unexplained (``settings.unexplained_level_share``) [-]
+    unexplained_var: float = 0.0
 
     @classmethod
     def from_prior(cls, mu_kin_config: float, mu_stat_config: float,
@@ -342,15 +362,23 @@ class FrictionLearner:
                       f"{100 * self.log_sigma:.1f} %")
             if factor != 1.0:
                 reason += f", level {100 * (factor - 1.0):+.2f} %"
+        if friction and not learnable and abs(model_level - 1.0) >= self.settings.min_model_level:
+            # friction the model does not explain (eq. (1) cannot reach it): the model's
+            # friction state is off by that much, and what is read through it with it
+            self.unexplained_var = max(self.unexplained_var, (
+                self.settings.unexplained_level_share * (crane_level - model_level)) ** 2)
         if learnable and level_var > 0.0 and var_after <= self.settings.level_sigma_exact ** 2:
             self.level_learning = False
         if not friction:
             self.load_changes += 1
             self.level_cov = 0.0
+            self.unexplained_var = 0.0
             self.level_learning = self.settings.learn_level
             # the level the pins showed at the end of it carries the crane's friction state
             # against the model's: as uncertain as what is known of k makes it
-            var_after = self.level_sigma(model_level) ** 2
+            var_after = max(self.level_sigma(model_level),
+                            self.settings.load_change_step_sigma_rel
+                            * abs(model_level - 1.0)) ** 2
         d = FrictionDecision(friction, change, model_level, crane_level, learnable,
                              k0, self.scale, reason, factor, var_after)
         self.decisions.append(d)

@@ -198,6 +198,12 @@ class CraneLoadFilter:
         return self._f_pre
 
     @property
+    def attributed(self) -> bool:
+        """An operation has been attributed (to friction or to a load change) since the
+        start."""
+        return self._attributed
+
+    @property
     def awaiting_attribution(self) -> bool:
         """An operation has started and its attribution is not yet decided."""
         return self._f_pre is not None

@@ -37,6 +37,7 @@ DT = 0.1  # 10 Hz
 LATCH = 3.0  # alarms.latch_time_s
 PIN_PER_HOOK = 2.0 / 80  # 2 cos(0) / falls
 STATIC_N = 3075e3 * G  # half of 6000 t + 150 t rigging
+BLOCK_N = 236e3 * G  # main block: the falls and the pins carry it too
 
 
 @pytest.fixture(scope="module")
@@ -193,8 +194,10 @@ def test_slack_wire_clears_after_latch(mgr):
 
 
 def test_sensor_disagree_beyond_model_raises_warn(mgr):
-    share = STATIC_N * PIN_PER_HOOK  # per-pin static force, ~754 kN
-    limit = 0.05 * share  # ~37.7 kN, above the 14.1 kN noise floor
+    share = (STATIC_N + BLOCK_N) * PIN_PER_HOOK  # per-pin static force, ~812 kN
+    # ~40.6 kN, above the 14.1 kN noise floor, and half the modelled difference (its own
+    # uncertainty: the split comes from the friction between the pins)
+    limit = 0.05 * share + 0.5 * 5e3
     (ev,) = mgr.update(1.0, "ps", pin_difference_N=60e3, predicted_pin_difference_N=5e3,
                        static_load_N=STATIC_N)
     assert (ev.code, ev.level) == ("SENSOR_DISAGREE", Level.WARN)
@@ -207,6 +210,19 @@ def test_sensor_disagree_not_raised_when_the_model_explains_it(mgr):
     ev = drive(mgr, times(0.0, 10.0), pin_difference_N=60e3, predicted_pin_difference_N=58e3,
                static_load_N=STATIC_N)
     assert ev == []
+
+
+def test_sensor_disagree_limit_grows_with_the_modelled_difference(mgr):
+    # the model splits the pins by 30 kN; half of that is its own uncertainty: a 42 kN
+    # deviation from it (beyond 5 % of the share alone) is within the limit, 60 kN is not
+    share = (STATIC_N + BLOCK_N) * PIN_PER_HOOK
+    limit = 0.05 * share + 0.5 * 30e3
+    assert drive(mgr, times(0.0, 5.0), pin_difference_N=-12e3, predicted_pin_difference_N=30e3,
+                 static_load_N=STATIC_N) == []
+    (ev,) = mgr.update(5.1, "ps", pin_difference_N=-30e3, predicted_pin_difference_N=30e3,
+                       static_load_N=STATIC_N)
+    assert ev.code == "SENSOR_DISAGREE" and ev.limit == pytest.approx(limit)
+    assert "50 % of the modelled 30.0 kN" in ev.message
 
 
 def test_sensor_disagree_unloaded_crane_uses_noise_floor(mgr):
@@ -367,7 +383,7 @@ FLICKER = {
     "DAF_EXCEEDED": lambda up: dict(daf=1.101 if up else 1.099),
     "SLACK_WIRE": lambda up: dict(min_tension_N=19_000.0 if up else 21_000.0),
     "SENSOR_DISAGREE": lambda up: dict(
-        pin_difference_N=0.05 * STATIC_N * PIN_PER_HOOK * (1.02 if up else 0.98),
+        pin_difference_N=0.05 * (STATIC_N + BLOCK_N) * PIN_PER_HOOK * (1.02 if up else 0.98),
         predicted_pin_difference_N=0.0, static_load_N=STATIC_N),
     "MODEL_DIVERGENCE": lambda up: dict(residual_N=4.1e3 if up else 3.9e3,
                                         residual_sigma_N=1e3),

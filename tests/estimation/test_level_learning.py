@@ -88,8 +88,26 @@ def test_joint_learner_still_calls_a_load_change_one():
     _levels(fl, 1.2, 0.0, 0.005, 8)
     d = fl.decide(0.08, 0.95, 0.95 * 1.08, fl.scale, 0.002 ** 2)
     assert not d.friction and "load change" in d.reason
-    # and the level after it is as uncertain as the friction leaves the pins' level
-    assert d.level_var == pytest.approx(fl.level_sigma(0.95) ** 2)
+    # and the level after it is as uncertain as the friction leaves the pins' level, and at
+    # least a share of the model's step (mu_stat / mu_kin may not be the config's)
+    share = fl.settings.load_change_step_sigma_rel
+    assert fl.level_sigma(0.95) < share * 0.05
+    assert d.level_var == pytest.approx((share * 0.05) ** 2)
+
+
+def test_friction_the_model_cannot_explain_widens_the_level():
+    """An operation taken for friction whose step eq. (1) cannot reach (the crane's level
+    on the other side of neutral from the model's) is not learned, and leaves the published
+    level as uncertain as half the gap between the two, until a load change."""
+    fl = FrictionLearner.from_prior(MU_K, MU_S)
+    _levels(fl, 1.2, 0.0, 0.005, 8)
+    assert fl.unexplained_var == 0.0
+    d = fl.decide(1.005 / 0.95 - 1, 0.95, 1.005, fl.scale, 0.0)
+    assert d.friction and not d.learned, d.reason
+    assert not np.isfinite(d.level_var)           # the level's own estimate is not touched
+    assert fl.unexplained_var == pytest.approx((0.5 * (1.005 - 0.95)) ** 2)
+    fl.decide(0.08, 0.95, 0.95 * 1.08, fl.scale, 0.0)
+    assert fl.unexplained_var == 0.0
 
 
 def _filter_through_an_operation(step: float, judge=None):
@@ -187,6 +205,19 @@ def test_full_lift_static_level_after_the_operations(full_lift):
                 if 230.0 < t < 660.0]
         assert len(errs) >= 5
         assert all(abs(e) <= 0.005 for e in errs[2:]), (c, errs)
+
+
+def test_full_lift_sigma_covers_the_error_from_the_start(full_lift):
+    """|hook load - truth| <= 2 sigma for >= 95 % of the samples, the load on the barge
+    before the lift-off (read through the model's guess of the sheaves' state) and after the
+    set-down included."""
+    rec, res = full_lift
+    for c in ("ps", "sb"):
+        est, tr = res.estimates[c], rec.truth_of(c)
+        ok = np.isfinite(est["plc_load_N"])
+        h = np.interp(est["t_s"], tr.t_s, tr.hook_load_N)
+        inside = np.abs(est["hook_load_N"] - h) <= 2.0 * est["hook_load_sigma_N"]
+        assert np.mean(inside[ok]) >= 0.95, (c, float(np.mean(inside[ok])))
 
 
 def test_full_lift_raises_no_alarm_the_truth_does_not_call_for(full_lift):
