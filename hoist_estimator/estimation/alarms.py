@@ -169,6 +169,15 @@ class _Latch:
             return "clear"
         return None
 
+    def quiet(self, raise_now: bool) -> bool:
+        """Neither raised nor to be raised: restart the raise timer (all :meth:`step`
+        would do) and return True, so the caller need not evaluate the code in full (nor
+        build its messages); False otherwise."""
+        if raise_now or self.active:
+            return False
+        self.true_since = None
+        return True
+
 
 @dataclass(slots=True)
 class _CraneState:
@@ -279,16 +288,14 @@ class AlarmManager:
         lim = state.limits
         latches = state.latches
         events: list[AlarmEvent] = []
-        # (a code neither raised nor to be raised is not evaluated in full: ``_evaluate``
-        # would only restart its raise timer; its messages are not built)
+        # (a code neither raised nor to be raised is not evaluated in full: _Latch.quiet)
 
         if _finite(hook_load_N):
             rated = lim.rated_capacity_N
             high = cfg.overload_fraction * rated
             low = cfg.overload_clear_fraction * rated
             load = float(hook_load_N)
-            latch = latches["OVERLOAD"]
-            if load > high or latch.active:
+            if not latches["OVERLOAD"].quiet(load > high):
                 self._evaluate(
                     events, state, crane, "OVERLOAD", t, Level.ERROR,
                     raise_now=load > high, hold_now=load >= low, value=load,
@@ -303,14 +310,11 @@ class AlarmManager:
                         f"{self._t(rated):.0f} t ({self._t(low):.0f} t)"
                     ),
                 )
-            else:   # not raised, not to raise: only its raise timer restarts
-                latch.true_since = None
         if _finite(daf):
             value = float(daf)
             design = cfg.daf_design
             low = design - self.daf_clear_margin
-            latch = latches["DAF_EXCEEDED"]
-            if value > design or latch.active:
+            if not latches["DAF_EXCEEDED"].quiet(value > design):
                 self._evaluate(
                     events, state, crane, "DAF_EXCEEDED", t, Level.WARN,
                     raise_now=value > design, hold_now=value >= low, value=value,
@@ -324,13 +328,10 @@ class AlarmManager:
                         f"(design {design:.2f} - margin {self.daf_clear_margin:g})"
                     ),
                 )
-            else:   # not raised, not to raise: only its raise timer restarts
-                latch.true_since = None
         if _finite(min_tension_N):
             tension = float(min_tension_N)
             slack = cfg.slack_min_tension_N
-            latch = latches["SLACK_WIRE"]
-            if tension < slack or latch.active:
+            if not latches["SLACK_WIRE"].quiet(tension < slack):
                 self._evaluate(
                     events, state, crane, "SLACK_WIRE", t, Level.ERROR,
                     raise_now=tension < slack, hold_now=tension < slack, value=tension,
@@ -344,8 +345,6 @@ class AlarmManager:
                         f"{slack / 1e3:.1f} kN"
                     ),
                 )
-            else:   # not raised, not to raise: only its raise timer restarts
-                latch.true_since = None
         if _finite(pin_difference_N) and _finite(predicted_pin_difference_N) and _finite(
             static_load_N
         ):
@@ -356,8 +355,7 @@ class AlarmManager:
             by_share = cfg.sensor_disagree_fraction * share
             model_part = PREDICTED_DIFFERENCE_SHARE * abs(predicted)
             limit = max(by_share, lim.pin_difference_floor_N) + model_part
-            latch = latches["SENSOR_DISAGREE"]
-            if deviation > limit or latch.active:
+            if not latches["SENSOR_DISAGREE"].quiet(deviation > limit):
                 if by_share >= lim.pin_difference_floor_N:
                     why = (f"{100 * cfg.sensor_disagree_fraction:g} % of the per-pin static "
                            f"force {share / 1e3:.1f} kN")
@@ -380,14 +378,12 @@ class AlarmManager:
                         f"difference (limit {limit / 1e3:.1f} kN)"
                     ),
                 )
-            else:   # not raised, not to raise: only its raise timer restarts
-                latch.true_since = None
         if _finite(residual_N) and _finite(residual_sigma_N) and residual_sigma_N > 0:
             residual = float(residual_N)
             limit = cfg.divergence_sigma * float(residual_sigma_N)
-            latch = state.latches["MODEL_DIVERGENCE"]
+            latch = latches["MODEL_DIVERGENCE"]
             over = abs(residual) > limit
-            if over or latch.active:
+            if not latch.quiet(over):
                 clear_delay = max(cfg.latch_time_s, 0.5 * cfg.divergence_time_s)
                 since = latch.true_since if (over and latch.true_since is not None) else t
                 self._evaluate(
@@ -404,14 +400,11 @@ class AlarmManager:
                         f"sigma ({limit / 1e3:.1f} kN) for {clear_delay:.1f} s"
                     ),
                 )
-            else:   # not raised, not to raise: only its raise timer restarts
-                latch.true_since = None
         if _finite(friction_scale) and friction_bounds is not None:
             scale = float(friction_scale)
             lo, hi = friction_bounds
             out = not lo <= scale <= hi
-            latch = latches["FRICTION_ABNORMAL"]
-            if out or latch.active:
+            if not latches["FRICTION_ABNORMAL"].quiet(out):
                 limit = hi if scale > hi else lo
                 self._evaluate(
                     events, state, crane, "FRICTION_ABNORMAL", t, Level.WARN,
@@ -425,10 +418,7 @@ class AlarmManager:
                         f"{lo:g}-{hi:g}"
                     ),
                 )
-            else:   # not raised, not to raise: only its raise timer restarts
-                latch.true_since = None
-        if latches["INPUT_INVALID"].active:   # (nothing to advance while it is not raised)
-            self._step_invalid(events, state, crane, t, ())
+        self._step_invalid(events, state, crane, t, ())
         if len(events) > 1:
             events.sort(key=lambda e: ALARM_CODES.index(e.code))
         return events
@@ -468,11 +458,8 @@ class AlarmManager:
         for name, state in self._cranes.items():
             t = self._advance(state, t_s)
             crane_events: list[AlarmEvent] = []
-            if (stale_list is not None and not stale_list
-                    and not state.latches["SENSOR_STALE"].active):
-                # nothing stale and not raised: only its raise timer restarts (``_evaluate``)
-                state.latches["SENSOR_STALE"].true_since = None
-            elif stale_list is not None:
+            if stale_list is not None and not state.latches["SENSOR_STALE"].quiet(
+                    bool(stale_list)):
                 mine = [(s, age) for s, age in stale_list if s.crane is None or s.crane == name]
                 worst = max((age for _, age in mine), default=0.0)
                 names = ", ".join(str(s) for s, _ in mine)
@@ -487,8 +474,7 @@ class AlarmManager:
                         f"all inputs of crane {n} fresh again (timeout {timeout:g} s)"
                     ),
                 )
-            if by_crane[name] or state.latches["INPUT_INVALID"].active:
-                self._step_invalid(crane_events, state, name, t, by_crane[name])
+            self._step_invalid(crane_events, state, name, t, by_crane[name])
             if len(crane_events) > 1:
                 crane_events.sort(key=lambda e: ALARM_CODES.index(e.code))
             events.extend(crane_events)

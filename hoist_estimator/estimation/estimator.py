@@ -251,7 +251,6 @@ class _Crane:
     mode: int = 0
     judge: object = None            # the attribution's verdict on an operation under way
     carry_static_N: float = float("nan")  # the static load the model carries [N]
-    fresh: dict = field(default_factory=dict)  # this tick's pins within ``pin_max_age_s``
     start_level_var: float = 0.0    # relative variance of a level read off neutral at start [-]
 
 
@@ -489,10 +488,10 @@ class Estimator:
                 model = self.plant.output(c.name)
                 f_model = model.fall_force_N / c.falls
                 n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
+                fs = c.friction.settings
                 if f_model > 0 and n_pins:
                     c0 = float(np.mean(model.pin_wire_force_N[:n_pins])) / f_model
-                    if abs(c0 - 1.0) >= c.friction.settings.min_model_level:
-                        fs = c.friction.settings
+                    if abs(c0 - 1.0) >= fs.min_model_level:
                         wide = abs(c0 - 1.0) * math.exp(
                             2.0 * fs.sensitivity * c.friction.log_sigma)
                         c.start_level_var = wide ** 2 / 3.0 + c.friction.level_sigma(c0) ** 2
@@ -576,7 +575,9 @@ class Estimator:
             c.history.append((t, model))
             while c.history and t - c.history[0][0] > self.settings.history_s:
                 c.history.popleft()
-            rec = self._estimate(c, t, model)
+            max_age = self.settings.pin_max_age_s
+            fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= max_age}
+            rec = self._estimate(c, t, model, fresh)
             out.estimates.append(rec)
             follow[c.name] = (rec, model.hook_static_N)
             ratio = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
@@ -585,7 +586,7 @@ class Estimator:
             if (not lo <= ratio <= hi and rec.winch_mode == WINCH_IDLE
                     and not getattr(self.plant, "supported", False)):
                 rehang[c.name] = rec.static_load_N
-            out.alarms += self._crane_alarms(c, t, rec, model)
+            out.alarms += self._crane_alarms(c, t, rec, model, fresh)
         gate_issues, self._gate_issues = self._gate_issues, []
         out.issues += gate_issues
         out.alarms += self.alarms.update_inputs(t, list(issues) + gate_issues,
@@ -646,7 +647,10 @@ class Estimator:
                                    m1.stuck)
         return None
 
-    def _estimate(self, c: _Crane, t: float, model: PlantOutput) -> HookLoadEstimateRecord:
+    def _estimate(self, c: _Crane, t: float, model: PlantOutput,
+                  fresh: dict[int, PinSample]) -> HookLoadEstimateRecord:
+        """One crane's estimate at tick ``t``; ``fresh``: its pins stamped within
+        ``pin_max_age_s`` of ``t`` (what the PLC reading and the alarms see)."""
         s = self.settings
         falls = c.falls
         f_static_model = (model.hook_static_N + c.block_weight_N) / falls
@@ -734,8 +738,6 @@ class Estimator:
                  * math.sqrt(max(c.nis, 1.0)))
         # 3. readings: PLC, friction-corrected, live correction factor, residual
         f_model = f_now
-        max_age = s.pin_max_age_s
-        fresh = c.fresh = {sid: p for sid, p in c.pins.items() if t - p.t_s <= max_age}
         plc_pins = list(fresh.values())                 # the PLC reads what the pins say
         fresh = {sid: p for sid, p in fresh.items() if not gate.held_out(sid)}
         b = [filt.b(sid) for sid in range(1, c.n_sensors + 1)]
@@ -816,8 +818,7 @@ class Estimator:
         return self._winch_mode(c) != WINCH_IDLE
 
     def _crane_alarms(self, c: _Crane, t: float, rec: HookLoadEstimateRecord,
-                      model: PlantOutput) -> list[AlarmEvent]:
-        fresh = c.fresh     # (this tick's, from ``_estimate``)
+                      model: PlantOutput, fresh: dict[int, PinSample]) -> list[AlarmEvent]:
         diff = pred = None
         if 1 in fresh and 2 in fresh and model.pin_wire_force_N.size >= 2:
             diff = fresh[1].pin_force_N - fresh[2].pin_force_N
