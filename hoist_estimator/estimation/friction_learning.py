@@ -157,6 +157,16 @@ class FrictionLearningSettings:
         its error from every operation's level only adds their scatter to it (in the
         friction-learning study the largest static error after an operation went from
         0.20 % to 0.29 % and the 2-sigma coverage from 0.98 to 0.93 where it did).
+    widen_on_gate : bool
+        The second operation in a row taken for friction (within a friction step of the
+        model) but beyond ``gate_sigma`` of what is known of k, on the same side, widens k's
+        variance by what puts it at 1 sigma, so that the next operation that lies as far is
+        learned from. Off, a k learned too sure (the first operations after a lift-off, read
+        through a model whose sheaves went through it with the config's friction) stayed
+        30 % off for the rest of a lift.
+    correlate_load_change : bool
+        After a load change the level's error and k's are correlated as eq. (1) makes them
+        (:meth:`FrictionLearner._load_change_cov`); off: taken as independent.
     """
 
     enabled: bool = True
@@ -176,6 +186,8 @@ class FrictionLearningSettings:
     load_change_step_sigma_rel: float = 0.75
     unexplained_level_share: float = 0.5
     level_sigma_exact: float = 0.001
+    widen_on_gate: bool = True
+    correlate_load_change: bool = True
 
     def __post_init__(self) -> None:
         lo, hi = self.scale_bounds
@@ -250,7 +262,8 @@ class FrictionLearner:
     load_changes: int = 0
     decisions: list[FrictionDecision] = field(default_factory=list)
     #: covariance of ln k with the static level's relative error, carried between operations
-    #: (zero after a load change: the new level's error owes nothing to the friction's)
+    #: (after a load change, the one eq. (1) gives: the level was read through the model's
+    #: friction state)
     level_cov: float = 0.0
     #: the level's error is being estimated (set by a load change, cleared once its 1-sigma
     #: is below ``settings.level_sigma_exact``)
@@ -258,6 +271,9 @@ class FrictionLearner:
     #: relative variance of the level that the operations since the last load change left
     #: unexplained (``settings.unexplained_level_share``) [-]
     unexplained_var: float = 0.0
+    #: the side (+1 more, -1 less friction) the last operation beyond the gate pointed to,
+    #: if no operation was learned from since (0: none)
+    gate_side: int = 0
 
     @classmethod
     def from_prior(cls, mu_kin_config: float, mu_stat_config: float,
@@ -345,11 +361,11 @@ class FrictionLearner:
         if not self.level_learning or level_var <= self.settings.level_sigma_exact ** 2:
             level_var = 0.0
         if level_var > 0.0:
-            friction, learnable, reason = self._judge_joint(change, model_level, crane_level,
-                                                            model_scale, level_var)
+            friction, learnable, reason, inflate = self._judge_joint(
+                change, model_level, crane_level, model_scale, level_var)
         else:
-            friction, learnable, reason = self._judge(change, model_level, crane_level,
-                                                      model_scale)
+            friction, learnable, reason, inflate = self._judge(change, model_level,
+                                                               crane_level, model_scale)
         factor, var_after = 1.0, float("nan")
         if learnable:
             if level_var > 0.0:
@@ -362,6 +378,22 @@ class FrictionLearner:
                       f"{100 * self.log_sigma:.1f} %")
             if factor != 1.0:
                 reason += f", level {100 * (factor - 1.0):+.2f} %"
+        if learnable or not friction:
+            self.gate_side = 0
+        elif inflate != 0.0 and self.settings.widen_on_gate:
+            # friction, but further from what is known of k than the gate. Twice in a row
+            # on the same side, what is known is too sure (an operation's level read through
+            # a model whose sheaves went through a lift-off with another friction); widen it
+            # so that the next such operation is learned from (at 1 sigma where this one
+            # lies). Scatter either side (eq. (1) inexact: mu_stat far from the config's
+            # ratio to mu_kin) is not taken for it.
+            side = 1 if inflate > 0.0 else -1
+            if side == self.gate_side:
+                self.log_var += abs(inflate)
+                reason += f", friction's 1-sigma widened to {100 * self.log_sigma:.1f} %"
+                self.gate_side = 0
+            else:
+                self.gate_side = side
         if friction and not learnable and abs(model_level - 1.0) >= self.settings.min_model_level:
             # friction the model does not explain (eq. (1) cannot reach it): the model's
             # friction state is off by that much, and what is read through it with it
@@ -371,7 +403,6 @@ class FrictionLearner:
             self.level_learning = False
         if not friction:
             self.load_changes += 1
-            self.level_cov = 0.0
             self.unexplained_var = 0.0
             self.level_learning = self.settings.learn_level
             # the level the pins showed at the end of it carries the crane's friction state
@@ -379,10 +410,34 @@ class FrictionLearner:
             var_after = max(self.level_sigma(model_level),
                             self.settings.load_change_step_sigma_rel
                             * abs(model_level - 1.0)) ** 2
+            self.level_cov = self._load_change_cov(model_level, model_scale, var_after)
         d = FrictionDecision(friction, change, model_level, crane_level, learnable,
                              k0, self.scale, reason, factor, var_after)
         self.decisions.append(d)
         return d
+
+    def _load_change_cov(self, model_level: float, model_scale: float,
+                         level_var: float) -> float:
+        """Covariance of ln k with the level's relative error eps after a load change [-].
+
+        The level after it was read through the model's c at its end, ``c_m``; the crane's
+        is ``1 + (c_m - 1)(k / k_m)^alpha`` (eq. (1)), so the level is too high by
+        ``eps = c / c_m - 1``: a crane with more friction than known (after a hoist) was
+        read too low. To first order ``eps = (c_m - 1) alpha g / c_m d(ln k)`` (``g`` the
+        factor eq. (1) gives for the k known now), and the covariance is that slope times
+        k's variance: what the operations after it learn of k corrects the level with it
+        (a lift-off at 1.9 x the config's friction left the level 6-8 % low, until then
+        corrected only as far as the operations could tell it from k). Bounded to a
+        correlation of 0.99 with the level's variance ``level_var``."""
+        s = self.settings
+        if not s.correlate_load_change:
+            return 0.0
+        dev_m = model_level - 1.0
+        g = math.exp(s.sensitivity * (self.log_scale - math.log(model_scale)))
+        p00 = self.log_var + s.drift_log_sigma ** 2
+        cov = dev_m * s.sensitivity * g / model_level * p00
+        lim = 0.99 * math.sqrt(p00 * level_var)
+        return min(max(cov, -lim), lim)
 
     def _scalar_update(self, model_level: float, crane_level: float,
                        model_scale: float) -> None:
@@ -437,7 +492,7 @@ class FrictionLearner:
         return 1.0 + ep, max(p11 - k1 * ph1, 0.0)
 
     def _judge_joint(self, change: float, model_level: float, crane_level: float,
-                     model_scale: float, level_var: float) -> tuple[bool, bool, str]:
+                     model_scale: float, level_var: float) -> tuple[bool, bool, str, float]:
         """:meth:`_judge` where the level has an error of relative variance ``level_var``:
         one test of the crane's c against what is known of k and of the level (a wrong level
         moves the levels after hoists and lowers the same way, so the sign and bounds tests
@@ -461,10 +516,15 @@ class FrictionLearner:
         what = (f"pins at c {crane_level:.4f}, the model at {model_level:.4f} (change "
                 f"{100 * change:+.2f} %)")
         if z <= s.gate_sigma:
-            return True, abs(dev_m) >= s.min_model_level, what
+            return True, abs(dev_m) >= s.min_model_level, what, 0.0
         within_step = (abs(crane_level - model_level)
                        <= s.mismatch_steps * abs(dev_m) + s.gate_sigma * math.sqrt(r_var))
-        return self._unexplained(within_step, f"{what}: {z:.1f} sigma from what is known")
+        # k's variance that puts it at 1 sigma, signed as the k it points to
+        inflate = (math.copysign(((crane_level - pred) ** 2 - var) / (h0 * h0),
+                                 (crane_level - pred) * dev_m)
+                   if abs(dev_m) >= s.min_model_level else 0.0)
+        return self._unexplained(within_step, f"{what}: {z:.1f} sigma from what is known",
+                                 inflate)
 
     def is_friction(self, change: float, model_level: float, crane_level: float,
                     model_scale: float = 1.0, level_var: float = 0.0) -> bool:
@@ -476,8 +536,9 @@ class FrictionLearner:
         return self._judge(change, model_level, crane_level, model_scale)[0]
 
     def _judge(self, change: float, model_level: float, crane_level: float,
-               model_scale: float) -> tuple[bool, bool, str]:
-        """(friction, whether k is learned from it, reason)."""
+               model_scale: float) -> tuple[bool, bool, str, float]:
+        """(friction, whether k is learned from it, reason, variance of ln k to add: see
+        :meth:`_unexplained`)."""
         s = self.settings
         k0 = self.scale
         dev_m, dev_y = model_level - 1.0, crane_level - 1.0
@@ -491,7 +552,7 @@ class FrictionLearner:
             friction = abs(crane_level - model_level - expect) <= s.gate_sigma * sig
             reason = (f"model near neutral (c {model_level:.4f}): change {100 * change:+.2f} %"
                       f" {'within' if friction else 'beyond'} {s.gate_sigma:g} sigma")
-            return friction, False, reason
+            return friction, False, reason, 0.0
         ratio = dev_y / dev_m
         lo, hi = s.scale_bounds
         # a level eq. (1) does not explain but no further from the model's than its own
@@ -514,11 +575,17 @@ class FrictionLearner:
         if z > s.gate_sigma:
             why = (f"friction x{math.exp(theta_obs):.2f} is {z:.1f} sigma from x{k0:.3f} "
                    f"(change {100 * change:+.2f} %)")
-            return self._unexplained(within_step, why)
-        return True, True, f"pins at c {crane_level:.4f}, the model at {model_level:.4f}"
+            inflate = math.copysign(d_theta ** 2 - prior_var - obs_var, d_theta)
+            return self._unexplained(within_step, why, inflate)
+        return True, True, f"pins at c {crane_level:.4f}, the model at {model_level:.4f}", 0.0
 
     @staticmethod
-    def _unexplained(within_step: bool, why: str) -> tuple[bool, bool, str]:
+    def _unexplained(within_step: bool, why: str,
+                     inflate: float = 0.0) -> tuple[bool, bool, str, float]:
+        """(friction, learnable, reason, widening): a change eq. (1) does not explain is
+        friction, not learned from, within a friction step of the model, a load change
+        beyond. ``inflate``: the variance of ln k that would put the operation at 1 sigma,
+        signed as the change of k it points to (0: none; see :meth:`decide`)."""
         if within_step:
-            return True, False, f"{why}: within a friction step of the model, not learned"
-        return False, False, f"{why}: a load change"
+            return True, False, f"{why}: within a friction step of the model, not learned", inflate
+        return False, False, f"{why}: a load change", 0.0

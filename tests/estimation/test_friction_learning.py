@@ -272,6 +272,44 @@ def test_learner_converges_on_levels_that_follow_the_power_law():
     assert fl.mu_stat / fl.mu_kin == pytest.approx(MU_S / MU_K)
 
 
+def test_a_learner_too_sure_of_a_wrong_friction_widens_and_learns():
+    """A prior 2 % sure of the config's friction on a crane at 1.5 x it (levels from eq. (1),
+    0.2 % noise): the first operations lie 6 sigma off, within a friction step of the model,
+    so they are friction, not learned from; the second on the same side widens k's variance
+    by what puts it at 1 sigma, the operations after it are learned from and k converges.
+    With the widening off, k never moves. Levels scattered either side of what is known
+    (eq. (1) inexact) widen nothing, nor does a load change (a level of the wrong sign)."""
+    def run(settings, k_of_op):
+        fl = FrictionLearner.from_prior(MU_K, MU_S, settings, log_sigma=0.02)
+        rng = np.random.default_rng(5)
+        k_model = 1.0
+        decisions = []
+        for n in range(8):
+            dev_m = -0.05 * k_model ** settings.sensitivity * (1 if n % 2 else -1)
+            dev_y = (dev_m * (k_of_op(n) / k_model) ** settings.sensitivity
+                     + rng.normal(0, 0.002))
+            decisions.append(fl.decide((1 + dev_y) / (1 + dev_m) - 1, 1 + dev_m, 1 + dev_y,
+                                       k_model))
+            k_model = fl.scale
+        return fl, decisions
+
+    fl, ds = run(FrictionLearningSettings(), lambda n: 1.5)
+    assert all(d.friction for d in ds)
+    assert not ds[0].learned and not ds[1].learned
+    assert "widened" not in ds[0].reason and "widened" in ds[1].reason
+    assert all(d.learned for d in ds[2:])
+    assert fl.scale == pytest.approx(1.5, rel=0.03)
+    off, ds_off = run(FrictionLearningSettings(widen_on_gate=False), lambda n: 1.5)
+    assert off.scale == 1.0 and not any(d.learned for d in ds_off)
+    # the levels as a friction 1.5 x and 1 / 1.5 x, by turns: scatter, not a wrong k
+    scattered, ds_sc = run(FrictionLearningSettings(), lambda n: 1.5 if n % 2 else 1 / 1.5)
+    assert not any("widened" in d.reason for d in ds_sc)
+    assert scattered.log_sigma <= 0.0225
+    sure = FrictionLearner.from_prior(MU_K, MU_S, log_sigma=0.02)
+    d = sure.decide(0.083, 0.95, 1.03)
+    assert not d.friction and sure.log_sigma == pytest.approx(0.02)
+
+
 def test_learner_calls_a_wrong_sign_or_impossible_ratio_a_load_change():
     fl = FrictionLearner.from_prior(MU_K, MU_S)
     # after a hoist the model is 5 % below neutral; the pins are 3 % above: a load increase

@@ -191,21 +191,53 @@ def test_progress_line_only_on_a_terminal(bag, scripts_env):
     assert shown.rstrip().splitlines()[-1].strip().startswith("hoist-estimator play: done: 107")
 
 
+def _read_until(master: int, marker: bytes, timeout_s: float) -> bytes:
+    """What the child wrote to its terminal until ``marker`` appeared (or the timeout)."""
+    import select
+
+    seen = b""
+    deadline = time.monotonic() + timeout_s
+    while marker not in seen and time.monotonic() < deadline:
+        ready, _, _ = select.select([master], [], [], 0.2)
+        if ready:
+            try:
+                data = os.read(master, 4096)
+            except OSError:  # EIO: the child closed the terminal
+                break
+            if not data:
+                break
+            seen += data
+    return seen
+
+
 def test_ctrl_c_stops_cleanly_and_reports_counts(bag, scripts_env):
     path, _ = bag
-    proc = spawn("hoist_cli.py", "play", str(path), "--rate", "4", "--loop", "--json",
-                 env=scripts_env)
-    # a cold start (imports, rclpy, reading the bag) can take ~2 s on a loaded machine;
-    # interrupt well after playing began (0.75 s per pass at rate 4)
-    time.sleep(6.0)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=20)
+    # stderr on a terminal: the progress line says when playing has begun, so the interrupt
+    # is timed from there and not from the start of the process (a cold start, imports and
+    # the first compilation of the kernels, took over 5 s on a loaded machine)
+    master, slave = pty.openpty()
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, str(HERE / "scripts" / "hoist_cli.py"), "play", str(path),
+             "--rate", "4", "--loop", "--json"],
+            env=scripts_env, stdout=subprocess.PIPE, stderr=slave, text=True)
+        os.close(slave)
+        shown = _read_until(master, b"playing ", timeout_s=60.0)
+        assert b"playing " in shown, shown.decode(errors="replace")[-2000:]
+        # 0.75 s per pass at rate 4: at least two passes before the interrupt
+        time.sleep(2.5)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+        shown += _read_until(master, b"\0", timeout_s=1.0)
+    finally:
+        os.close(master)
+    err = shown.decode(errors="replace")
     assert proc.returncode == 130, err[-2000:]
     assert "Traceback" not in err
     stats = json.loads(out)
     assert stats["interrupted"] is True
-    assert stats["passes"] >= 1  # 0.75 s per pass at rate 4: looped at least once
-    assert stats["counts"]["/mru/motion"] > 31
+    assert stats["passes"] >= 1  # looped at least once
+    assert stats["counts"]["/mru/motion"] > 31  # more than one pass of the 31 MRU samples
     assert set(stats["counts"]) == set(SENSOR_TOPICS)
 
 

@@ -146,6 +146,13 @@ def test_echo_gets_a_latched_alarm_in_the_ros2_layout(scripts_env):
 
 
 def test_echo_of_a_topic_that_never_appears_exits_1_within_the_timeout(scripts_env):
+    # the cost of starting and stopping the command (interpreter, rclpy, DDS), measured in
+    # the same run with the shortest timeout: what is left of the long run is the waiting
+    start = time.monotonic()
+    short = run_cli("echo", "/test/never_published", "--timeout", "0.01", env=scripts_env,
+                    timeout=30)
+    overhead = time.monotonic() - start
+    assert short.returncode == 1, short.stderr
     start = time.monotonic()
     result = run_cli("echo", "/test/never_published", "--timeout", "1.5", env=scripts_env,
                      timeout=30)
@@ -156,8 +163,9 @@ def test_echo_of_a_topic_that_never_appears_exits_1_within_the_timeout(scripts_e
     assert len(lines) == 1, result.stderr
     assert "/test/never_published" in lines[0] and "1.5 s" in lines[0]
     assert lines[0].startswith("hoist-estimator echo: error: ")
-    # waited the timeout, then gave up promptly (interpreter start-up included)
-    assert 1.5 <= elapsed < 1.5 + 5.0, elapsed
+    # waited the timeout, then gave up promptly (beyond the start-up and shutdown)
+    assert elapsed >= 1.5, elapsed
+    assert elapsed - overhead < 1.5 + 2.0, (elapsed, overhead)
 
 
 def test_echo_waits_for_a_publisher_by_default_and_takes_a_namespace(scripts_env):
