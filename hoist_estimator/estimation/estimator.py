@@ -682,7 +682,7 @@ class Estimator:
                 implied = z / cb if cb > 0 else float("nan")
                 sig_rel = math.sqrt(r / cb ** 2 + filt.f_var) / f if cb > 0 and f > 0 else 0.0
                 verdict = gate.check(ts, sid, p.pin_force_N, implied, f, sig_rel,
-                                     operating or filt.awaiting_attribution)
+                                     operating or filt.awaiting_attribution, abs(ci - 1.0))
                 if not verdict.accept:
                     self._gate_issues.append(InputIssue(
                         ts, Source("pin", c.name, sid), c.name, "pin_force_N",

@@ -10,7 +10,9 @@ The gate tests each reading against what the physics allows before the filter se
   pin's static wire force, ``c`` the model's correction ratio, ``b`` the pin factor), may
   differ from the filter's level ``f`` by the noise and the model's dynamic uncertainty
   (``gate_sigma`` sigmas) or by ``level_tolerance`` (the friction and load changes the
-  filter is still catching up with), plus, while the winches move, what they can do to the
+  filter is still catching up with), or, while the winches stand still, by a share of the
+  friction step at the pin (``idle_step_share``: the crane's stuck sheaves can slip in the
+  waves where the model's hold), plus, while the winches move, what they can do to the
   load in the time since the last accepted reading (``operating_rate_per_s``);
 * **pair**: while the winches stand still, the two pins' implied levels agree to
   ``pair_tolerance`` or ``gate_sigma`` sigmas of their difference, whichever is wider (the
@@ -62,6 +64,14 @@ class PlausibilitySettings:
         reading's times sqrt 2) where that is wider (a crane whose static friction is far
         from the config's ratio to the kinetic has pins 2.0-2.2 % apart at wave peaks, a
         light load in Hs 2 m: a fixed 2 % held them out).
+    idle_step_share : float
+        While the winches stand still, a reading within this share of the friction step at
+        its pin (``|c - 1|``, the model's) of the level always passes the level test [-]:
+        the crane's sheaves hold a friction step and can let part of it go in a wave group
+        where the model's hold (a crane at 1.2 x the config's mu_kin and 2.4 x its mu_stat
+        in Hs 1.7 m: both pins 2.5 % up within a second, 1.4 % after; the 2 % limit held
+        them out and then took them for a load change). A single pin that moves alone is
+        still held out by the pair test.
     operating_rate_per_s : float
         Relative change of the load per second the winches can make while they move [1/s]
         (a lift-off transfers the load in tens of seconds; 0.2/s is five times that).
@@ -77,6 +87,7 @@ class PlausibilitySettings:
     level_tolerance: float = 0.02
     operating_level_tolerance: float = 0.05
     pair_tolerance: float = 0.02
+    idle_step_share: float = 0.5
     operating_rate_per_s: float = 0.2
     stuck_samples: int = 10
     accept_after_s: float = 12.0
@@ -128,7 +139,7 @@ class PinGate:
         return self._pins.setdefault(sensor_id, _PinState())
 
     def check(self, t_s: float, sensor_id: int, raw_N: float, implied_N: float, level_N: float,
-              sigma_rel: float, operating: bool) -> PinVerdict:
+              sigma_rel: float, operating: bool, step_rel: float = 0.0) -> PinVerdict:
         """Test one reading.
 
         Parameters
@@ -146,6 +157,9 @@ class PinGate:
             1-sigma of the reading's innovation relative to ``level_N`` [-].
         operating : bool
             The winches move.
+        step_rel : float
+            The friction step at the pin, ``|c - 1|`` of the model's correction ratio [-]
+            (``idle_step_share``).
         """
         st = self._state(sensor_id)
         st.recent.append(raw_N)
@@ -159,7 +173,8 @@ class PinGate:
                 and all(x == st.recent[0] for x in st.recent)):
             return self._bad(st, t_s, f"pin {sensor_id} frozen at {raw_N / 1e3:.1f} kN for "
                              f"{self.s.stuck_samples} readings", dev, 0.0)
-        tol = self.s.operating_level_tolerance if operating else self.s.level_tolerance
+        tol = (self.s.operating_level_tolerance if operating
+               else max(self.s.level_tolerance, self.s.idle_step_share * step_rel))
         limit = max(self.s.gate_sigma * sigma_rel, tol)
         if operating:
             # the winches change the load as fast as this
