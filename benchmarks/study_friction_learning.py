@@ -18,6 +18,12 @@ other is a false alarm.
     .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --jobs 2
     .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --first-seed 6000 \
         --scenarios crane_ops,full_lift --name friction_learning_full_lift
+    .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --first-seed 6000 \
+        --scenarios crane_ops,full_lift --prior previous --name friction_learning_prior
+
+``--prior previous``: the estimator starts each bag from the parameters it learned on an
+earlier bag of the same cranes (a 20 min ``crane_ops`` lift in the same sea, another seed,
+the default config's load), as the node does after its first lift on a vessel.
 
 Writes ``benchmarks/results/friction_learning.json`` and ``.md``.
 """
@@ -84,12 +90,20 @@ def run_case(case: dict) -> dict:
     sc = LiftScenario(case.get("scenario", "crane_ops"), case["duration_s"], SeaState(case["hs_m"], case["tp_s"]),
                       seed=case["seed"], friction=friction_parameters(cfg, mu_kin=mk, mu_stat=ms))
     t0 = time.perf_counter()
+    learned, prior = None, {}
+    if case.get("prior") == "previous":
+        # an earlier lift of the same cranes: what the estimator learned there
+        before = dataclasses.replace(sc, name="crane_ops", duration_s=1200.0,
+                                     seed=case["seed"] + 100000)
+        rec0, _ = simulate_lift(cfg, before)
+        learned = replay(cfg, rec0.without_truth()).estimator.learned_parameters("previous lift")
+        prior = {c: learned.friction[c].mu_kin / mk - 1.0 for c in learned.friction}
     rec, _ = simulate_lift(truth_cfg, sc)
     t1 = time.perf_counter()
-    res = replay(cfg, rec.without_truth())
+    res = replay(cfg, rec.without_truth(), learned=learned)
     t2 = time.perf_counter()
     out = dict(case, mu_kin_truth=mk, mu_stat_truth=ms, replay_s=t2 - t1, simulate_s=t1 - t0,
-               cranes={})
+               prior_mu_kin_error=prior, cranes={})
     rms = lambda x: float(np.sqrt(np.mean(x ** 2)))  # noqa: E731
     for c, est in res.estimates.items():
         tr = rec.truth_of(c)
@@ -177,9 +191,12 @@ def main(argv=None) -> int:
     ap.add_argument("--name", default="friction_learning")
     ap.add_argument("--scenarios", default="crane_ops",
                     help="comma-separated scenarios, one drawn per case (crane_ops, full_lift)")
+    ap.add_argument("--prior", choices=("config", "previous"), default="config",
+                    help="start from the config's friction (default) or from the parameters "
+                         "learned on an earlier bag of the same cranes")
     a = ap.parse_args(argv)
     scen = tuple(x.strip() for x in a.scenarios.split(",") if x.strip())
-    cases = [draw(a.first_seed + i, scen) for i in range(a.cases)]
+    cases = [dict(draw(a.first_seed + i, scen), prior=a.prior) for i in range(a.cases)]
     results = []
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as pool:

@@ -70,8 +70,11 @@ class PlausibilitySettings:
         the crane's sheaves hold a friction step and can let part of it go in a wave group
         where the model's hold (a crane at 1.2 x the config's mu_kin and 2.4 x its mu_stat
         in Hs 1.7 m: both pins 2.5 % up within a second, 1.4 % after; the 2 % limit held
-        them out and then took them for a load change). A single pin that moves alone is
-        still held out by the pair test.
+        them out and then took them for a load change), and the model's let part of theirs
+        go where the crane's hold (the same crane, the model at the friction its previous
+        lift had learned: a pin 2.7 % under the level 30 s after a lower that had left a
+        5.1 % step, 0.53 of it). A single pin that moves alone is still held out by the pair
+        test.
     operating_rate_per_s : float
         Relative change of the load per second the winches can make while they move [1/s]
         (a lift-off transfers the load in tens of seconds; 0.2/s is five times that).
@@ -87,7 +90,7 @@ class PlausibilitySettings:
     level_tolerance: float = 0.02
     operating_level_tolerance: float = 0.05
     pair_tolerance: float = 0.02
-    idle_step_share: float = 0.5
+    idle_step_share: float = 0.6
     operating_rate_per_s: float = 0.2
     stuck_samples: int = 10
     accept_after_s: float = 12.0

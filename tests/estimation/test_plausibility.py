@@ -135,9 +135,9 @@ def test_gate_alone_level_pair_and_stuck():
 def test_idle_pins_may_move_together_within_a_share_of_the_friction_step():
     """While the winches stand still, both pins moving 2.6 % together in a second (the
     crane's stuck sheaves letting part of a 6.5 % friction step go in a wave group) pass the
-    level test, which then allows half the step; with no step (a neutral crane) the 2 % limit
+    level test, which then allows 0.6 of the step; with no step (a neutral crane) the 2 % limit
     holds them out; a single pin moving 2.6 % alone is still held out, by the pair test; and 4 %
-    is beyond half the step."""
+    is beyond 0.6 of the step."""
     f, step = 1.0e6, 0.065
     g = PinGate(2)
     assert g.check(0.0, 1, 2e6, f, f, 0.003, False, step).accept
@@ -148,7 +148,7 @@ def test_idle_pins_may_move_together_within_a_share_of_the_friction_step():
         assert g.check(0.1 * k, 1, 2e6 * level, level * f, f, 0.003, False, step).accept
         assert g.check(0.1 * k, 2, 2e6 * level, level * f, f, 0.003, False, step).accept
     v = g.check(0.5, 1, 2.08e6, 1.04 * f, f, 0.003, False, step)
-    assert not v.accept and v.limit == pytest.approx(0.5 * step)
+    assert not v.accept and v.limit == pytest.approx(0.6 * step)
     neutral = PinGate(2)
     assert not neutral.check(0.0, 1, 2.05e6, 1.026 * f, f, 0.003, False, 0.0).accept
     alone = PinGate(2)
