@@ -164,40 +164,14 @@ def test_play_at_rate_4_with_clock(bag, scripts_env):
     assert clocks == sorted(clocks)
 
 
-def test_progress_line_only_on_a_terminal(bag, scripts_env):
-    path, _ = bag
-    master, slave = pty.openpty()
-    try:
-        proc = subprocess.Popen(
-            [sys.executable, str(HERE / "scripts" / "hoist_cli.py"), "play", str(path),
-             "--rate", "6"],
-            env=scripts_env, stdout=subprocess.PIPE, stderr=slave, text=True)
-        os.close(slave)
-        chunks = []
-        while True:
-            try:
-                data = os.read(master, 4096)
-            except OSError:  # EIO: the child closed the terminal
-                break
-            if not data:
-                break
-            chunks.append(data)
-        proc.communicate(timeout=30)
-    finally:
-        os.close(master)
-    shown = b"".join(chunks).decode()
-    assert proc.returncode == 0
-    assert "\rplaying " in shown and "max lag" in shown
-    assert shown.rstrip().splitlines()[-1].strip().startswith("hoist-estimator play: done: 107")
-
-
-def _read_until(master: int, marker: bytes, timeout_s: float) -> bytes:
-    """What the child wrote to its terminal until ``marker`` appeared (or the timeout)."""
+def _read_until(master: int, marker: bytes | None, timeout_s: float) -> bytes:
+    """What the child wrote to its terminal until ``marker`` appeared (None: until it closed
+    the terminal), or the timeout."""
     import select
 
     seen = b""
     deadline = time.monotonic() + timeout_s
-    while marker not in seen and time.monotonic() < deadline:
+    while (marker is None or marker not in seen) and time.monotonic() < deadline:
         ready, _, _ = select.select([master], [], [], 0.2)
         if ready:
             try:
@@ -208,6 +182,24 @@ def _read_until(master: int, marker: bytes, timeout_s: float) -> bytes:
                 break
             seen += data
     return seen
+
+
+def test_progress_line_only_on_a_terminal(bag, scripts_env):
+    path, _ = bag
+    master, slave = pty.openpty()
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, str(HERE / "scripts" / "hoist_cli.py"), "play", str(path),
+             "--rate", "6"],
+            env=scripts_env, stdout=subprocess.PIPE, stderr=slave, text=True)
+        os.close(slave)
+        shown = _read_until(master, None, timeout_s=60.0).decode()
+        proc.communicate(timeout=30)
+    finally:
+        os.close(master)
+    assert proc.returncode == 0
+    assert "\rplaying " in shown and "max lag" in shown
+    assert shown.rstrip().splitlines()[-1].strip().startswith("hoist-estimator play: done: 107")
 
 
 def test_ctrl_c_stops_cleanly_and_reports_counts(bag, scripts_env):
