@@ -167,6 +167,21 @@ class FrictionLearningSettings:
     correlate_load_change : bool
         After a load change the level's error and k's are correlated as eq. (1) makes them
         (:meth:`FrictionLearner._load_change_cov`); off: taken as independent.
+    load_change_history_share : float
+        The first ``load_change_history_operations`` operations learned from after a load
+        change take the crane's c as less exact, by this share of the friction's part of
+        the level's uncertainty at the load change (``exp(alpha sigma) - 1`` of the model's
+        ``c_m - 1``, ``sigma`` ln k's 1-sigma then) [-]: the model's sheaves went through
+        the load change (a lift-off's long hoist under a growing load) at the friction known
+        then, and a 1 m operation moves the sheaves far from the winch too little to undo
+        it, so the model's level after the next operations still carries that history,
+        which eq. (1) does not. From the config (sigma 0.5) that is 0.35 of the step; from a
+        parameters file a few percent. Without it, at 1.9 x the config's friction, the first
+        lower after a lift-off put the learned k at 2.5 x, 3 % sure of it, and the level
+        1 % off at a 1-sigma of 0.3 %.
+    load_change_history_operations : int
+        How many operations learned from after a load change get that sigma (two: where the
+        operations alternate, one of them reverses the load change's direction).
     """
 
     enabled: bool = True
@@ -188,6 +203,8 @@ class FrictionLearningSettings:
     level_sigma_exact: float = 0.001
     widen_on_gate: bool = True
     correlate_load_change: bool = True
+    load_change_history_share: float = 0.5
+    load_change_history_operations: int = 2
 
     def __post_init__(self) -> None:
         lo, hi = self.scale_bounds
@@ -274,6 +291,11 @@ class FrictionLearner:
     #: the side (+1 more, -1 less friction) the last operation beyond the gate pointed to,
     #: if no operation was learned from since (0: none)
     gate_side: int = 0
+    #: operations learned from since the last load change (None: no load change yet)
+    learned_since_load_change: int | None = None
+    #: added 1-sigma of eq. (1)'s level after the last load change, a share of the model's
+    #: step (``settings.load_change_history_share``) [-]
+    history_sigma_rel: float = 0.0
 
     @classmethod
     def from_prior(cls, mu_kin_config: float, mu_stat_config: float,
@@ -374,6 +396,8 @@ class FrictionLearner:
             else:
                 self._scalar_update(model_level, crane_level, model_scale)
             self.operations += 1
+            if self.learned_since_load_change is not None:
+                self.learned_since_load_change += 1
             reason = (f"{reason}: friction x{self.scale:.3f} +- "
                       f"{100 * self.log_sigma:.1f} %")
             if factor != 1.0:
@@ -403,6 +427,9 @@ class FrictionLearner:
             self.level_learning = False
         if not friction:
             self.load_changes += 1
+            self.learned_since_load_change = 0
+            self.history_sigma_rel = (self.settings.load_change_history_share
+                                      * math.expm1(self.settings.sensitivity * self.log_sigma))
             self.unexplained_var = 0.0
             self.level_learning = self.settings.learn_level
             # the level the pins showed at the end of it carries the crane's friction state
@@ -439,12 +466,21 @@ class FrictionLearner:
         lim = 0.99 * math.sqrt(p00 * level_var)
         return min(max(cov, -lim), lim)
 
+    def _level_obs_var(self, dev_m: float) -> float:
+        """Variance of the crane's c about eq. (1)'s [-] where the model's is ``1 + dev_m``."""
+        s = self.settings
+        r = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
+        if (self.learned_since_load_change is not None
+                and self.learned_since_load_change < s.load_change_history_operations):
+            r += (self.history_sigma_rel * dev_m) ** 2
+        return r
+
     def _scalar_update(self, model_level: float, crane_level: float,
                        model_scale: float) -> None:
         """ln k from the ratio of the levels, eq. (1) (the level taken as exact)."""
         s = self.settings
         dev_m = model_level - 1.0
-        r_var = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
+        r_var = self._level_obs_var(dev_m)
         prior_var = self.log_var + s.drift_log_sigma ** 2
         theta_obs = (math.log(model_scale)
                      + math.log((crane_level - 1.0) / dev_m) / s.sensitivity)
@@ -464,7 +500,7 @@ class FrictionLearner:
         s = self.settings
         al = s.sensitivity
         dev_m = model_level - 1.0
-        r = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
+        r = self._level_obs_var(dev_m)
         p00 = self.log_var + s.drift_log_sigma ** 2
         p11 = float(level_var)
         lim = 0.99 * math.sqrt(p00 * p11)
@@ -500,7 +536,7 @@ class FrictionLearner:
         (a friction twice the prior's is as likely as half of it)."""
         s = self.settings
         dev_m = model_level - 1.0
-        r_var = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
+        r_var = self._level_obs_var(dev_m)
         p00 = self.log_var + s.drift_log_sigma ** 2
         prior_sig = math.sqrt(p00)
         g = math.exp(s.sensitivity * (self.log_scale - math.log(model_scale)))
@@ -542,7 +578,7 @@ class FrictionLearner:
         s = self.settings
         k0 = self.scale
         dev_m, dev_y = model_level - 1.0, crane_level - 1.0
-        r_var = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
+        r_var = self._level_obs_var(dev_m)
         prior_var = self.log_var + s.drift_log_sigma ** 2
         # what is known of k, as seen from the model the operation ran with
         d_prior = self.log_scale - math.log(model_scale)

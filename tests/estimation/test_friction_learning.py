@@ -310,6 +310,37 @@ def test_a_learner_too_sure_of_a_wrong_friction_widens_and_learns():
     assert not d.friction and sure.log_sigma == pytest.approx(0.02)
 
 
+def test_the_first_operations_after_a_load_change_are_taken_as_less_exact():
+    """After a load change (here a level of the wrong sign), the first two operations learned
+    from are taken with eq. (1)'s level less exact by ``load_change_history_share`` of the
+    friction's part of the level's uncertainty then, ``exp(alpha sigma) - 1`` of the model's
+    step (the model went through the load change at the friction known then): each is the
+    Kalman update of ln k with that observation variance, the third is the usual one. Before
+    any load change, nothing is added."""
+    s = FrictionLearningSettings(learn_level=False)
+    al = s.sensitivity
+    h = s.load_change_history_share * math.expm1(al * 0.3)   # sigma 0.3 at the load change
+
+    def expected_var(prior_var, dev_m, history):
+        r = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2 + (history * dev_m) ** 2
+        obs = r / (al * dev_m) ** 2
+        p = prior_var + s.drift_log_sigma ** 2
+        return p * obs / (p + obs)
+
+    levels = [(1.06, 1.063), (0.94, 0.938), (1.06, 1.062)]
+    for load_change in (True, False):
+        fl = FrictionLearner.from_prior(MU_K, MU_S, s, log_sigma=0.3)
+        if load_change:
+            assert not fl.decide(0.083, 0.95, 1.03).friction
+        for n, (c_m, c_y) in enumerate(levels):
+            var0 = fl.log_var
+            d = fl.decide(c_y / c_m - 1.0, c_m, c_y, fl.scale)
+            assert d.friction and d.learned
+            history = h if load_change and n < s.load_change_history_operations else 0.0
+            assert fl.log_var == pytest.approx(expected_var(var0, c_m - 1.0, history),
+                                               rel=1e-12)
+
+
 def test_learner_calls_a_wrong_sign_or_impossible_ratio_a_load_change():
     fl = FrictionLearner.from_prior(MU_K, MU_S)
     # after a hoist the model is 5 % below neutral; the pins are 3 % above: a load increase
