@@ -467,7 +467,9 @@ class FrictionLearner:
         return min(max(cov, -lim), lim)
 
     def _level_obs_var(self, dev_m: float) -> float:
-        """Variance of the crane's c about eq. (1)'s [-] where the model's is ``1 + dev_m``."""
+        """Variance of the crane's c about eq. (1)'s [-] where the model's is ``1 + dev_m``:
+        the stick-slip scatter and the pin noise, a short operation's history, and for the
+        first operations after a load change that load change's (``history_sigma_rel``)."""
         s = self.settings
         r = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
         if (self.learned_since_load_change is not None
