@@ -291,10 +291,11 @@ class FrictionLearner:
     #: the side (+1 more, -1 less friction) the last operation beyond the gate pointed to,
     #: if no operation was learned from since (0: none)
     gate_side: int = 0
-    #: operations learned from since the last load change (None: no load change yet)
-    learned_since_load_change: int | None = None
-    #: added 1-sigma of eq. (1)'s level after the last load change, a share of the model's
-    #: step (``settings.load_change_history_share``) [-]
+    #: operations still to be learned from with the last load change's history
+    #: (``settings.load_change_history_operations`` after it, counting down)
+    history_operations_left: int = 0
+    #: added 1-sigma of eq. (1)'s level for them, a share of the model's step
+    #: (``settings.load_change_history_share``) [-]
     history_sigma_rel: float = 0.0
 
     @classmethod
@@ -396,8 +397,7 @@ class FrictionLearner:
             else:
                 self._scalar_update(model_level, crane_level, model_scale)
             self.operations += 1
-            if self.learned_since_load_change is not None:
-                self.learned_since_load_change += 1
+            self.history_operations_left = max(self.history_operations_left - 1, 0)
             reason = (f"{reason}: friction x{self.scale:.3f} +- "
                       f"{100 * self.log_sigma:.1f} %")
             if factor != 1.0:
@@ -427,7 +427,7 @@ class FrictionLearner:
             self.level_learning = False
         if not friction:
             self.load_changes += 1
-            self.learned_since_load_change = 0
+            self.history_operations_left = self.settings.load_change_history_operations
             self.history_sigma_rel = (self.settings.load_change_history_share
                                       * math.expm1(self.settings.sensitivity * self.log_sigma))
             self.unexplained_var = 0.0
@@ -472,8 +472,7 @@ class FrictionLearner:
         first operations after a load change that load change's (``history_sigma_rel``)."""
         s = self.settings
         r = s.level_sigma ** 2 + (s.level_sigma_rel * dev_m) ** 2
-        if (self.learned_since_load_change is not None
-                and self.learned_since_load_change < s.load_change_history_operations):
+        if self.history_operations_left > 0:
             r += (self.history_sigma_rel * dev_m) ** 2
         return r
 
