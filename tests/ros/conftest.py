@@ -39,6 +39,21 @@ def worker_domain_id():
     return 1 + (os.getpid() * 7 + next(_domain_counter)) % 100
 
 
+#: Reorder window [s of stamp time] for live runs compared with the offline replay to 1e-9.
+#: The comparison holds only if no sample is dropped as late; on a loaded 2-core machine DDS
+#: has delivered a pin sample over 100 ms after newer ones (0.35 s of stamp time behind at 3x,
+#: beyond the default 0.25 s). Inputs are applied in stamp order either way, so the window
+#: delays the estimates without changing them.
+LIVE_REORDER_S = 1.0
+LIVE_NODE_ARGS = ("-p", f"reorder_latency_s:={LIVE_REORDER_S}")
+
+
+def settle_s(reorder_s: float = 0.25) -> float:
+    """Wall time [s] after a bag's last message until a node with reorder window ``reorder_s``
+    [s] has released it: its idle grace (1 s), then the window on its clock, and 0.25 s."""
+    return 1.25 + reorder_s
+
+
 def spawn(script: str, *args: str, env: dict) -> subprocess.Popen:
     """Start ``tests/ros/scripts/<script>`` with the venv's interpreter in its own process."""
     return subprocess.Popen(

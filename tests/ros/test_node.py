@@ -19,7 +19,7 @@ from hoist_estimator.simulation.crane_ops import CraneOpsScenario, simulate_cran
 from hoist_estimator.simulation.recording import PinStream
 from hoist_estimator.simulation.schedule import WinchOperation
 
-from .conftest import HERE, spawn
+from .conftest import HERE, LIVE_REORDER_S, settle_s, spawn
 
 CFG = load_config()
 CLI = [sys.executable, "-m", "hoist_estimator.cli"]
@@ -56,8 +56,12 @@ def _stop(proc, timeout=10):
         return proc.communicate()
 
 
-def _run_live(bag, env, rate, extra=None, record_s=60.0, echo=False):
-    node = _start(CLI + ["node", "--ros-args", "-p", "cranes:=[ps]"], env)
+def _run_live(bag, env, rate, extra=None, record_s=60.0, echo=False, reorder_s=None):
+    """Node, recorder (and ``extra`` scripts) up, the bag played at ``rate``; the node runs with
+    ``reorder_s`` as its reorder window [s] if given, and is stopped once the bag's last window
+    has been released."""
+    args = [] if reorder_s is None else ["-p", f"reorder_latency_s:={reorder_s}"]
+    node = _start(CLI + ["node", "--ros-args", "-p", "cranes:=[ps]", *args], env)
     echo_proc = (_start(CLI + ["echo", "/crane/ps/hook_load", "--count", "3", "--timeout", "60"],
                         env) if echo else None)
     rec = spawn("record_topics.py", "ps", str(record_s), env=env)
@@ -66,7 +70,7 @@ def _run_live(bag, env, rate, extra=None, record_s=60.0, echo=False):
     time.sleep(1.0)
     play = subprocess.run(CLI + ["play", str(bag), "--rate", str(rate), "--wait-subscribers",
                                  "40"], env=env, capture_output=True, text=True, timeout=180)
-    time.sleep(1.5)
+    time.sleep(settle_s() if reorder_s is None else settle_s(reorder_s))
     alive = node.poll() is None
     # a node still working through its queue on a loaded machine may take a while to log its
     # summary after SIGINT (a 10 s wait was once too short with 4 other busy processes)
@@ -83,7 +87,8 @@ def _run_live(bag, env, rate, extra=None, record_s=60.0, echo=False):
 
 def test_live_replay_matches_offline_replay(bag, ros_env):
     env = dict(ros_env, PYTHONPATH=str(HERE / "scripts") + os.pathsep + ros_env["PYTHONPATH"])
-    alive, lines, node_out, extra = _run_live(bag, env, rate=3.0, echo=True)
+    alive, lines, node_out, extra = _run_live(bag, env, rate=3.0, echo=True,
+                                              reorder_s=LIVE_REORDER_S)
     assert alive, node_out[1][-2000:]
     # the node received every input in time (none dropped as late)
     assert " 0 late" in node_out[1], node_out[1][-2000:]
@@ -100,7 +105,7 @@ def test_live_replay_matches_offline_replay(bag, ros_env):
     common = set(live) & set(off)
     assert len(common) >= 0.95 * len(off), (len(common), len(off))
     rel = np.array([abs(live[t] - off[t]) / off[t] for t in common])
-    assert rel.max() < 1e-9, (np.median(rel), rel.max())
+    assert rel.max() < 1e-9, (np.median(rel), rel.max(), node_out[1][-600:])
     stamps = sorted(live)
     assert all(b > a for a, b in zip(stamps, stamps[1:]))  # strictly increasing output stamps
 

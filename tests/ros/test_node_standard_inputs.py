@@ -21,7 +21,7 @@ from hoist_estimator.io.recording_bag import read_recording, write_recording
 
 from tests.io.test_standard_bags import STD_PARAMS, twin_lift
 
-from .conftest import HERE, REPO, spawn
+from .conftest import HERE, LIVE_NODE_ARGS, LIVE_REORDER_S, REPO, settle_s, spawn
 from .test_node import _start, _stop
 
 CFG = load_config()
@@ -46,14 +46,14 @@ def test_live_node_on_standard_messages_matches_the_replay_of_its_twin(twins, ro
     own, std = twins
     env = _env(ros_env)
     node = _start(CLI + ["node", "--ros-args", "--params-file", str(REPO / STD_PARAMS),
-                         "-p", "cranes:=[ps]"], env)
+                         "-p", "cranes:=[ps]", *LIVE_NODE_ARGS], env)
     rec = spawn("record_topics.py", "ps", "60", "--diagnostics=/diagnostics", env=env)
     assert json.loads(rec.stdout.readline())["kind"] == "ready"
     time.sleep(1.0)
     play = subprocess.run(CLI + ["play", str(std), "--rate", "3", "--wait-subscribers", "40",
                                  "--topics", *STD_TOPICS],
                           env=env, capture_output=True, text=True, timeout=180)
-    time.sleep(1.5)
+    time.sleep(settle_s(LIVE_REORDER_S))
     alive = node.poll() is None
     node_out = _stop(node, timeout=60)
     rec_out = _stop(rec)
@@ -72,7 +72,7 @@ def test_live_node_on_standard_messages_matches_the_replay_of_its_twin(twins, ro
     rel = np.array([abs(live[t] - off[t]) / off[t] for t in common])
     print(f"live (standard messages) vs offline (own messages): {len(common)} estimates, "
           f"largest relative difference {rel.max():.3g}")
-    assert rel.max() < 1e-9, (np.median(rel), rel.max())
+    assert rel.max() < 1e-9, (np.median(rel), rel.max(), node_out[1][-600:])
     # every adapter is in /diagnostics, OK (every message has a header stamp)
     diag = {x["name"]: x for x in lines if x["kind"] == "diag"}
     for topic in ("mru/imu", "mru/heave", "crane/ps/load_cell_1", "crane/ps/load_cell_2",
@@ -92,7 +92,7 @@ def test_float64_pins_without_header_are_stamped_on_arrival(twins, ros_env, tmp_
         "          pin2: {type: float64, topic: crane/ps/cell2_kN, scale: 1000.0}\n",
         encoding="utf-8")
     node = _start(CLI + ["node", "--ros-args", "--params-file", str(params),
-                         "-p", "cranes:=[ps]"], env)
+                         "-p", "cranes:=[ps]", *LIVE_NODE_ARGS], env)
     rec = spawn("record_topics.py", "ps", "40", "--diagnostics=/diagnostics", env=env)
     assert json.loads(rec.stdout.readline())["kind"] == "ready"
     pub = spawn("pub_float64.py", "crane/ps/cell1_kN,crane/ps/cell2_kN", "1500.0", "4", "10",
@@ -113,7 +113,8 @@ def test_float64_pins_without_header_are_stamped_on_arrival(twins, ros_env, tmp_
     assert int(last["values"]["receive_time_stamped"]) >= 30
     assert last["values"]["receive_time_stamped"] == last["values"]["messages"]
     # the pins were used: the node's pin sources received them (at the receive time)
-    pins = [x for x in lines if x["kind"] == "diag" and x["name"] == "hoist_estimator/input/ps/pin1"]
+    pins = [x for x in lines
+            if x["kind"] == "diag" and x["name"] == "hoist_estimator/input/ps/pin1"]
     assert pins and int(pins[-1]["values"]["accepted"]) >= 30, pins[-1:]
 
 

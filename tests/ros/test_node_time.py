@@ -19,6 +19,7 @@ from hoist_estimator.io.recording_bag import read_recording, write_recording
 from hoist_estimator.simulation.crane_ops import CraneOpsScenario, simulate_crane_ops
 from hoist_estimator.simulation.schedule import WinchOperation
 
+from .conftest import LIVE_REORDER_S
 from .test_node import _run_live
 
 CFG = load_config()
@@ -38,7 +39,7 @@ def bag(tmp_path_factory):
 def test_a_pin_stamped_an_hour_ahead_is_rejected_and_the_estimates_go_on(bag, scripts_env):
     alive, lines, node_out, extra = _run_live(
         bag, scripts_env, rate=2.0, extra=[("inject_future_stamp.py", ("ps", str(AT_S), "60"))],
-        record_s=60.0)
+        record_s=60.0, reorder_s=LIVE_REORDER_S)
     assert alive, node_out[1][-2000:]
     sent = [json.loads(x) for x in extra[0][0].splitlines() if x.strip()]
     assert len(sent) == 1, extra[0]
@@ -61,7 +62,9 @@ def test_a_pin_stamped_an_hour_ahead_is_rejected_and_the_estimates_go_on(bag, sc
     raised = [a for a in alarms if a["code"] == "INPUT_INVALID" and a["level"] > 0]
     assert len(raised) == 1 and "ahead" in raised[0]["message"], alarms
     detect_s = raised[0]["t"] - sent_at
-    assert -0.5 < detect_s < 0.5, detect_s
+    # (an input alarm carries the node's input time, up to the reorder window before the stamp
+    # of the sample that raised it)
+    assert -(LIVE_REORDER_S + 0.5) < detect_s < 0.5, detect_s
     cleared = [a for a in alarms if a["code"] == "INPUT_INVALID" and a["level"] == 0]
     assert cleared and cleared[0]["t"] > raised[0]["t"]
     assert bad > t_end + 3000
@@ -73,7 +76,7 @@ def test_a_pin_stamped_an_hour_ahead_is_rejected_and_the_estimates_go_on(bag, sc
     common = set(live) & set(off)
     assert len(common) >= 0.95 * len(off), (len(common), len(off))
     rel = max(abs(live[k] - off[k]) / off[k] for k in common)
-    assert rel < 1e-9, rel
+    assert rel < 1e-9, (rel, node_out[1][-600:])
     print(f"bad stamp +{bad - sent_at:.0f} s: INPUT_INVALID {detect_s:+.3f} s after it was sent "
           f"(bag time), cleared {cleared[0]['t'] - raised[0]['t']:.1f} s later; "
           f"{after.size} estimates after it, last {t_end - after[-1]:.2f} s before the bag's end")
