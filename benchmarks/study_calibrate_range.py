@@ -8,26 +8,26 @@ seeds and sea states: the first is calibrated (``calibrate_crane`` per crane, th
 ``calibrate --params-out`` runs), the second replayed three ways: on the default config
 (learning from scratch), from the calibration's parameters file, and on a config with the
 truth's own friction (matched: the accuracy to reach). Reports the fitted mu_kin against the
-truth's and the three hook-load RMS errors after the first 300 s.
+truth's and the three hook-load RMS errors after the first 300 s. ``--waves`` refits the
+friction in the waves the crane saw (``calibrate --waves``, ``diagnosis.wave_fit``).
 
-    .venv/bin/python benchmarks/study_calibrate_range.py --cases 6 --jobs 2
+    .venv/bin/python benchmarks/study_calibrate_range.py --cases 6 --jobs 2 [--waves]
 
-Writes ``benchmarks/results/calibrate_range.json`` and ``.md``.
+Writes ``benchmarks/results/calibrate_range.json`` and ``.md`` (``calibrate_range_waves.*``
+with ``--waves``, ``_seeds<N>`` for another ``--first-seed``).
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from seed_studies import run_cases, study_arguments, write_study  # noqa: E402
 
 
 def draw(seed: int) -> dict:
@@ -48,13 +48,11 @@ def _rms_percent(res, rec, crane: str) -> float:
                  / np.mean(h[late]))
 
 
-def run_case(case: dict) -> dict:
-    from hoist_estimator.diagnosis.catalogue import set_effect_params
-    from hoist_estimator.estimation.friction_fit import calibrate_crane, calibration_parameters
-    from hoist_estimator.estimation.replay import replay
+def truth(case: dict):
+    """(default config, the truth's config with the case's load, mu_kin, mu_stat, the truth's
+    FrictionParameters) of a case."""
     from hoist_estimator.io.config import load_config
     from hoist_estimator.models import friction_parameters
-    from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
 
     cfg = load_config()
     f = cfg.effects.sheave_friction
@@ -62,18 +60,32 @@ def run_case(case: dict) -> dict:
     ms = max(f.mu_stat * case["k_stat"], mk)
     truth_cfg = dataclasses.replace(cfg, load=dataclasses.replace(
         cfg.load, mass_t=case["load_t"] - cfg.load.rigging_mass_t))
-    fr = friction_parameters(cfg, mu_kin=mk, mu_stat=ms)
+    return cfg, truth_cfg, mk, ms, friction_parameters(cfg, mu_kin=mk, mu_stat=ms)
 
-    def bag(hs: float, seed: int):
-        sc = LiftScenario("crane_ops", 1200.0, SeaState(hs, case["tp_s"]), seed=seed,
-                          friction=fr)
-        return simulate_lift(truth_cfg, sc)[0]
 
+def lift_bag(case: dict, hs_m: float, seed: int):
+    """The case's 20 min ``crane_ops`` dual lift in a sea of ``hs_m`` [m] (with /truth)."""
+    from hoist_estimator.simulation.scenarios import LiftScenario, SeaState, simulate_lift
+
+    _, truth_cfg, _, _, fr = truth(case)
+    sc = LiftScenario("crane_ops", 1200.0, SeaState(hs_m, case["tp_s"]), seed=seed, friction=fr)
+    return simulate_lift(truth_cfg, sc)[0]
+
+
+def run_case(case: dict, waves: bool = False) -> dict:
+    from hoist_estimator.diagnosis.catalogue import set_effect_params
+    from hoist_estimator.diagnosis.wave_fit import fit_with_waves
+    from hoist_estimator.estimation.friction_fit import calibrate_crane, calibration_parameters
+    from hoist_estimator.estimation.replay import replay
+
+    cfg, _, mk, ms, _ = truth(case)
     t0 = time.perf_counter()
-    fit_rec = bag(case["hs_fit_m"], case["seed"])
-    test_rec = bag(case["hs_test_m"], case["seed"] + 50_000)
+    fit_rec = lift_bag(case, case["hs_fit_m"], case["seed"])
+    test_rec = lift_bag(case, case["hs_test_m"], case["seed"] + 50_000)
     cals = [calibrate_crane(cfg, fit_rec.without_truth(), c) for c in fit_rec.cranes
             if c in cfg.cranes]
+    if waves:
+        cals = fit_with_waves(cfg, fit_rec.without_truth(), cals)
     params = calibration_parameters(cals)
     matched_cfg = set_effect_params(cfg, "sheave_friction", mu_kin=mk, mu_stat=ms)
     scratch = replay(cfg, test_rec.without_truth())
@@ -115,26 +127,16 @@ def summarise(results: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--cases", type=int, default=6)
-    ap.add_argument("--first-seed", type=int, default=6000)
-    ap.add_argument("--jobs", type=int, default=2)
+    ap = study_arguments(__doc__, 6000, 6)
+    ap.add_argument("--waves", action="store_true",
+                    help="refit the friction in the waves the crane saw (calibrate --waves)")
     a = ap.parse_args(argv)
     cases = [draw(a.first_seed + i) for i in range(a.cases)]
-    results = []
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(a.jobs) as pool:
-        for r in pool.map(run_case, cases):
-            results.append(r)
-            print(f"[{len(results)}/{len(cases)}] seed {r['seed']} "
-                  f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "calibrate_range.json").write_text(json.dumps(results, indent=1))
-    md = summarise(results)
-    (RESULTS / "calibrate_range.md").write_text(
-        f"# calibrate across the friction range ({a.cases} cases, seeds {a.first_seed}-"
-        f"{a.first_seed + a.cases - 1}, {time.perf_counter() - t0:.0f} s)\n\n{md}")
-    print(md)
+    results, seconds = run_cases(run_case, cases, a.jobs, [a.waves] * len(cases))
+    name = ("calibrate_range" + ("_waves" if a.waves else "")
+            + ("" if a.first_seed == 6000 else f"_seeds{a.first_seed}"))
+    write_study(name, f"calibrate{' --waves' if a.waves else ''} across the friction range",
+                results, summarise(results), a.first_seed, seconds)
     return 0
 
 

@@ -29,18 +29,16 @@ Writes ``benchmarks/results/friction_learning.json`` and ``.md``.
 """
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import math
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-RESULTS = Path(__file__).resolve().parent / "results"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from seed_studies import run_cases, study_arguments, write_study  # noqa: E402
 
 
 def draw(seed: int, scenarios: tuple[str, ...] = ("crane_ops",)) -> dict:
@@ -184,10 +182,7 @@ def summarise(results: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--cases", type=int, default=12)
-    ap.add_argument("--first-seed", type=int, default=5000)
-    ap.add_argument("--jobs", type=int, default=2)
+    ap = study_arguments(__doc__, 5000, 12)
     ap.add_argument("--name", default="friction_learning")
     ap.add_argument("--scenarios", default="crane_ops",
                     help="comma-separated scenarios, one drawn per case (crane_ops, full_lift)")
@@ -197,20 +192,9 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     scen = tuple(x.strip() for x in a.scenarios.split(",") if x.strip())
     cases = [dict(draw(a.first_seed + i, scen), prior=a.prior) for i in range(a.cases)]
-    results = []
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(a.jobs) as pool:
-        for r in pool.map(run_case, cases):
-            results.append(r)
-            print(f"[{len(results)}/{len(cases)}] seed {r['seed']} "
-                  f"({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"{a.name}.json").write_text(json.dumps(results, indent=1))
-    md = summarise(results)
-    (RESULTS / f"{a.name}.md").write_text(
-        f"# Friction learning study ({a.cases} cases, seeds {a.first_seed}-"
-        f"{a.first_seed + a.cases - 1}, {time.perf_counter() - t0:.0f} s)\n\n{md}")
-    print(md)
+    results, seconds = run_cases(run_case, cases, a.jobs)
+    write_study(a.name, "Friction learning study", results, summarise(results), a.first_seed,
+                seconds)
     return 0
 
 

@@ -16,6 +16,18 @@ direction, as in the thesis's Tables 3.2-3.3. Then replay the operations through
 model and fit the sheave friction factors (mu_kin, with mu_stat / mu_kin kept at the
 config's ratio) that reproduce the measured steps.
 
+--waves fits mu_kin again with the waves the crane saw: the coupled lift (every crane of the
+bag) run on the bag's measured vessel motion and winch payouts (the model `diagnose` runs),
+each crane's misfit taken on a grid over 0.6-1.7 x its still-water fit. In waves the sheaves
+that stick after an operation slip in part with the wave groups, as far as mu_stat / mu_kin
+lets them. Measured on 24 cranes of 20 min lifts with mu_kin and mu_stat each 0.4-2.5 x the
+config's: the median error of mu_kin 1.7 % and 2.7 % in two draws (still water 4.3 % and
+5.1 %), within 10 % in 21 of 24 (20); the 3 misses (11-20 %) are cranes at 0.56-0.57 x the
+config's mu_kin with mu_stat / mu_kin 2.1-3.7 x the config's, which still water misses too
+(18-26 %). With the config's own friction: -1 / -2 % (still water -7 / -8 %); on a 400 s bag
+of 6 operations +1 / +0.4 %. About 12 model runs of the whole bag per crane (40 s for a
+20 min bag of two cranes).
+
 Only what a vessel records is used (never /truth topics). --params-out writes the fitted
 friction as a learned-parameters file (YAML) that `replay --params` and the node's
 params_file start from.
@@ -25,8 +37,10 @@ examples:
   hoist-estimator calibrate lift_bag/ --crane ps --json
   hoist-estimator calibrate lift_bag/ --no-fit          # correction factors only (fast)
   hoist-estimator calibrate lift_bag/ --params-out crane.params.yaml
+  hoist-estimator calibrate lift_bag/ --waves --params-out crane.params.yaml
 
-JSON: {"bag", "cranes": {<crane>: {"operations": [{kind, t_start_s, t_end_s, payout_m}],
+JSON: {"bag", "friction_fit" ("still water", "waves" or null), "cranes": {<crane>:
+{"operations": [{kind, t_start_s, t_end_s, payout_m}],
 "correction_factors": [{sensor_id, direction, C_f, std, count, step_percent}],
 "suspended_weight_t" (block + load, from the pins before the first operation), "hook_load_t",
 "mu_kin", "mu_stat", "rms_step_misfit_percent"}}}
@@ -41,6 +55,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="calibrate only this crane (repeatable; default: every crane in the bag)")
     p.add_argument("--no-fit", action="store_true",
                    help="skip the friction fit (correction factors only)")
+    p.add_argument("--waves", action="store_true",
+                   help="fit the friction again in the waves the crane saw (the coupled model "
+                        "on the bag's vessel motion; slower, better where mu_stat / mu_kin is "
+                        "not the config's)")
     p.add_argument("--params-out", default=None, metavar="YAML",
                    help="write the fitted friction as a learned-parameters file (for replay "
                         "--params and the node's params_file)")
@@ -61,6 +79,8 @@ def run(args: argparse.Namespace) -> int:
 
     from hoist_estimator.cli.replay import check_params_out
 
+    if args.no_fit and args.waves:
+        raise InputError("--waves is a friction fit: drop --no-fit")
     if args.params_out is not None:
         if args.no_fit:
             raise InputError("--params-out needs the friction fit: drop --no-fit")
@@ -93,13 +113,26 @@ def run(args: argparse.Namespace) -> int:
         if tty:
             print(f"\r  fitting {line}   ", end="", file=sys.stderr, flush=True)
 
-    out = {"bag": str(args.bag), "cranes": {}}
+    out = {"bag": str(args.bag), "friction_fit": (
+        None if args.no_fit else "waves" if args.waves else "still water"), "cranes": {}}
     calibrations = []
     for crane in cranes:
-        cal = calibrate_crane(cfg, rec, crane, fit=not args.no_fit, progress=progress)
-        calibrations.append(cal)
+        calibrations.append(calibrate_crane(cfg, rec, crane, fit=not args.no_fit,
+                                            progress=progress))
         if tty:
             print(file=sys.stderr)
+    if args.waves:
+        from hoist_estimator.diagnosis.wave_fit import fit_with_waves
+
+        # the model is the whole lift: the cranes not asked for are fitted in still water
+        others = [calibrate_crane(cfg, rec, c) for c in rec.cranes
+                  if c in cfg.cranes and c not in cranes and c in bag_cranes(rec)]
+        calibrations = fit_with_waves(cfg, rec, calibrations + others,
+                                      progress=progress)[:len(calibrations)]
+        if tty:
+            print(file=sys.stderr)
+    for cal in calibrations:
+        crane = cal.crane
         out["cranes"][crane] = {
             "operations": [{"kind": op.kind, "t_start_s": op.t_start_s, "t_end_s": op.t_end_s,
                             "payout_m": op.payout_m} for op in cal.operations],
@@ -172,5 +205,6 @@ def _print(out: dict) -> None:
                 cells.append(f"  {f['C_f']:.3f} ({f['count']})" if f else "      -     ")
             print(f"  {direction:10s}" + "".join(cells))
         if res["mu_kin"] is not None:
-            print(f"  fitted friction: mu_kin {res['mu_kin']:.3f}, mu_stat {res['mu_stat']:.3f} "
-                  f"(step misfit {res['rms_step_misfit_percent']:.2f} % RMS)")
+            print(f"  fitted friction ({out['friction_fit']}): mu_kin {res['mu_kin']:.3f}, "
+                  f"mu_stat {res['mu_stat']:.3f} (step misfit "
+                  f"{res['rms_step_misfit_percent']:.2f} % RMS)")

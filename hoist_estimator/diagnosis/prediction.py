@@ -68,7 +68,7 @@ import dataclasses
 import hashlib
 import math
 from collections import OrderedDict
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -658,7 +658,8 @@ def predict_pins(cfg: Config, rec: Recording, *, cranes: Sequence[str] | None = 
                  settle_s: float = DEFAULT_SETTLE_S,
                  pin_postprocess: PinPostprocess | None = None,
                  record_rate_hz: float = DEFAULT_RECORD_RATE_HZ,
-                 progress: Callable[[float], None] | None = None) -> PinPrediction:
+                 progress: Callable[[float], None] | None = None,
+                 friction: Mapping[str, tuple[float, float]] | None = None) -> PinPrediction:
     """Run the config's model on a recording's measured inputs and predict its pin readings.
 
     One coupled run (see the module docstring for the inputs and the start): the model
@@ -688,6 +689,9 @@ def predict_pins(cfg: Config, rec: Recording, *, cranes: Sequence[str] | None = 
         Rate of the model record the pins are interpolated from [Hz].
     progress : callable, optional
         ``progress(fraction)`` while the model runs.
+    friction : mapping crane -> (mu_kin, mu_stat), optional
+        Friction factors [-] of a crane's sheaves from the model's start on, in place of the
+        config's (the start's settled state is the config's, as in the estimator's plant).
 
     Returns
     -------
@@ -752,6 +756,9 @@ def predict_pins(cfg: Config, rec: Recording, *, cranes: Sequence[str] | None = 
     # the model's reference geometry is the config's hoist length: payout relative to the start
     payout -= payout[0:1]
     cl.reset(prescribed=presc[0])
+    for name, (mu_kin, mu_stat) in (friction or {}).items():
+        if name in names:
+            cl.reevings[names.index(name)].set_friction(mu_kin, mu_stat)
     carried = landed_support_N(cl, rec, names, t_a)
     if carried > 0.0:
         cl.land(carried)
