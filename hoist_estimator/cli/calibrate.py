@@ -20,11 +20,11 @@ config's ratio) that reproduce the measured steps.
 bag) run on the bag's measured vessel motion and winch payouts (the model `diagnose` runs),
 each crane's misfit taken on a grid over 0.6-1.7 x its still-water fit. In waves the sheaves
 that stick after an operation slip in part with the wave groups, as far as mu_stat / mu_kin
-lets them. Measured on 24 cranes of 20 min lifts with mu_kin and mu_stat each 0.4-2.5 x the
-config's: the median error of mu_kin 1.7 % and 2.7 % in two draws (still water 4.3 % and
-5.1 %), within 10 % in 21 of 24 (20); the 3 misses (11-20 %) are cranes at 0.56-0.57 x the
-config's mu_kin with mu_stat / mu_kin 2.1-3.7 x the config's, which still water misses too
-(18-26 %). With the config's own friction: -1 / -2 % (still water -7 / -8 %); on a 400 s bag
+lets them. Measured on 36 cranes of 20 min lifts with mu_kin and mu_stat each 0.4-2.5 x the
+config's: the median error of mu_kin 1.7-2.7 % in three draws (still water 4.3-5.3 %),
+within 10 % in 31 of 36 (30); the 5 misses (11-39 %) are cranes at 0.40-0.57 x the config's
+mu_kin with mu_stat / mu_kin 2.1-3.7 x the config's, which still water misses too
+(18-43 %). With the config's own friction: -1 / -2 % (still water -7 / -8 %); on a 400 s bag
 of 6 operations +1 / +0.4 %. About 12 model runs of the whole bag per crane (40 s for a
 20 min bag of two cranes).
 

@@ -10,9 +10,9 @@ on a bag
 (:func:`~hoist_estimator.diagnosis.prediction.predict_pins`: the coupled lift on the bag's
 measured vessel motion and winch payouts), mu_stat / mu_kin still at the config's ratio, the
 steps measured and compared the same way. Measured (``benchmarks/study_calibrate_range.py
---waves``, two draws of 12 cranes): the median error of mu_kin 1.7 % and 2.7 % (still water
-4.3 % and 5.1 %), within 10 % in 21 of 24 (20); the misses are cranes at 0.56-0.57 x the
-config's mu_kin with mu_stat / mu_kin 2.1-3.7 x, whose small steps (2.6-3.3 %) have their
+--waves``, three draws of 12 cranes): the median error of mu_kin 1.7-2.7 % (still water
+4.3-5.3 %), within 10 % in 31 of 36 (30); the misses are cranes at 0.40-0.57 x the config's
+mu_kin with mu_stat / mu_kin 2.1-3.7 x, whose small steps (2.6-3.3 % where measured) have their
 least misfit at the config's ratio 10-20 % under the truth's mu_kin
 (``benchmarks/study_calibrate_coupled.py``, a grid with the config's and the truth's ratio:
 at one of them the truth's ratio fits best, but over 12 cases the steps prefer the truth's
