@@ -5,7 +5,7 @@ coupled model with the friction factors mu_kin 1.24 x and mu_stat 2.4 x the conf
 as a real bag and read back. `calibrate` sees the estimator's default config (the config's
 ratio), never the truth. With the waves in the model both cranes' mu_kin are within 10 %.
 (The still-water fit of this bag is within 3 %; in the study's bag of the same draw, whose
-numbers differ in the third digit, it missed one crane by 10.7 %, the fit in waves by 1.4 %:
+numbers differ in the third digit, it missed one crane by 10.7 %, the fit in waves by 4.6 %:
 ``benchmarks/results/calibrate_range*.md``.)
 """
 from __future__ import annotations
