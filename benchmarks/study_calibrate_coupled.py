@@ -20,7 +20,6 @@ Writes ``benchmarks/results/calibrate_coupled.json`` and ``.md`` (``_seeds<N>`` 
 """
 from __future__ import annotations
 
-import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -37,11 +36,8 @@ K_GRID = (0.8, 0.9, 1.0, 1.1, 1.25)
 
 def run_case(case: dict) -> dict:
     from hoist_estimator.diagnosis.catalogue import set_effect_params
-    from hoist_estimator.diagnosis.prediction import predict_pins
-    from hoist_estimator.estimation.calibration import measure_steps
+    from hoist_estimator.diagnosis.wave_fit import model_config, model_steps
     from hoist_estimator.estimation.friction_fit import calibrate_crane
-    from hoist_estimator.models import crane_config
-    from hoist_estimator.physics.loadpin import wire_force_from_pin
 
     t0 = time.perf_counter()
     cfg, _, mk, ms, _ = truth(case)
@@ -51,32 +47,21 @@ def run_case(case: dict) -> dict:
     cals = {c: calibrate_crane(cfg, rec, c) for c in cranes}  # the no-wave fit, as shipped
     measured = {(c, s.operation, s.sensor_id): s.percent
                 for c, cal in cals.items() for s in cal.steps}
-    # the model's load as `calibrate --waves` reads it from the pins before the first
-    # operation (blocks + rigging + load)
-    load_t = sum(cal.load_N for cal in cals.values()) / cfg.gravity_m_per_s2 / 1000.0
-    blocks_t = sum(cfg.cranes[c].block_mass_kg for c in cals) / 1000.0
-    base = dataclasses.replace(cfg, load=dataclasses.replace(
-        cfg.load, mass_t=load_t - blocks_t - cfg.load.rigging_mass_t))
+    # the model's load as `calibrate --waves` reads it from the pins
+    base = model_config(cfg, cals.values())
+    ops = {c: cal.operations for c, cal in cals.items()}
     ratios = {"config": f.mu_stat / f.mu_kin, "truth": ms / mk}
     grid = []
     for rname, ratio in ratios.items():
         for k in K_GRID:
             model_cfg = set_effect_params(base, "sheave_friction", mu_kin=k * mk,
                                           mu_stat=k * mk * ratio)
-            pred = predict_pins(model_cfg, rec, settle_s=0.0)
-            diff = []
-            for ic, crane in enumerate(pred.cranes):
-                beta = crane_config(model_cfg, crane)[1].pins.beta_rad
-                for i in range(pred.model_pin_force_N.shape[2]):
-                    wire = wire_force_from_pin(pred.model_pin_force_N[:, ic, i], beta)
-                    for s in measure_steps(pred.model_t_s, wire, i + 1, cals[crane].operations):
-                        m = measured.get((crane, s.operation, s.sensor_id))
-                        if m is not None:
-                            diff.append(s.percent - m)
-            d = np.asarray(diff)
+            got = model_steps(model_cfg, rec, None, ops)
+            d = np.asarray([v - measured[key] for key, v in got.items() if key in measured])
             grid.append({"ratio": rname, "k": k, "steps": int(d.size),
                          "rms_misfit_pp": float(np.sqrt(np.mean(d ** 2))),
                          "mean_misfit_pp": float(np.mean(d))})
+    load_t = sum(cal.load_N for cal in cals.values()) / cfg.gravity_m_per_s2 / 1000.0
     return dict(case, mu_kin_truth=mk, mu_stat_truth=ms, load_pins_t=load_t,
                 ratio_config=ratios["config"], ratio_truth=ratios["truth"],
                 calibrate_error={c: cal.mu_kin / mk - 1.0 for c, cal in cals.items()},
@@ -90,7 +75,6 @@ def summarise(results: list[dict]) -> str:
             "(mu_kin / truth's, ratio) | best at the config's ratio: mu_kin error |",
             "|---|---|---|---|---|---|---|---|---|"]
     at_truth_best = 0
-    best_cfg_err = []
     for r in results:
         g = r["grid"]
         truth = next(x for x in g if x["ratio"] == "truth" and x["k"] == 1.0)
@@ -98,7 +82,6 @@ def summarise(results: list[dict]) -> str:
         best_cfg = min((x for x in g if x["ratio"] == "config"),
                        key=lambda x: x["rms_misfit_pp"])
         at_truth_best += best is truth
-        best_cfg_err.append(best_cfg["k"] - 1.0)
         cal = " / ".join(f"{100 * r['calibrate_error'][c]:+.1f} %"
                          for c in sorted(r["calibrate_error"]))
         rows.append(f"| {r['seed']} | {r['k_kin']:.2f} | "

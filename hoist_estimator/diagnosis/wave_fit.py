@@ -21,20 +21,20 @@ ratio in 6 only, so a fit of mu_stat beside mu_kin would pick its ratio by the s
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import replace
 
 import numpy as np
 
 from hoist_estimator.diagnosis.prediction import predict_pins
-from hoist_estimator.estimation.calibration import Step, measure_steps
+from hoist_estimator.estimation.calibration import Operation, Step, measure_steps
 from hoist_estimator.estimation.friction_fit import CraneCalibration
 from hoist_estimator.io.config import Config
 from hoist_estimator.models import crane_config, friction_parameters
 from hoist_estimator.physics.loadpin import wire_force_from_pin
 from hoist_estimator.simulation.recording import Recording
 
-__all__ = ["fit_with_waves", "WAVE_FIT_RANGE", "WAVE_FIT_POINTS"]
+__all__ = ["fit_with_waves", "model_config", "model_steps", "WAVE_FIT_RANGE", "WAVE_FIT_POINTS"]
 
 #: The search range of each crane's mu_kin, as multiples of its still-water fit [-].
 WAVE_FIT_RANGE = (0.6, 1.7)
@@ -95,33 +95,21 @@ def fit_with_waves(cfg: Config, rec: Recording, calibrations: Sequence[CraneCali
         return list(calibrations)
     base = friction_parameters(cfg)
     ratio = base.mu_stat / base.mu_kin if base.mu_kin > 0 else 2.0
-    g = cfg.gravity_m_per_s2
-    # the model carries what the pins carried before the first operation
-    suspended_t = sum(c.load_N for c in fitted.values()) / g / 1000.0
-    blocks_t = sum(cfg.cranes[c].block_mass_kg for c in fitted) / 1000.0
-    model_cfg = replace(cfg, load=replace(
-        cfg.load, mass_t=max(suspended_t - blocks_t - cfg.load.rigging_mass_t, 1.0)))
+    model_cfg = model_config(cfg, fitted.values())
     cranes = [c for c in cfg.cranes if c in fitted]
     current = {c: fitted[c].mu_kin for c in cranes}
     out = dict(fitted)
     for crane in cranes:
         cal = fitted[crane]
-        beta = crane_config(model_cfg, crane)[1].pins.beta_rad
         cache: dict[float, dict] = {}
 
-        def model_steps_for(mu: float, crane=crane, cal=cal, beta=beta, cache=cache) -> dict:
+        def model_steps_for(mu: float, crane=crane, cal=cal, cache=cache) -> dict:
             key = round(float(mu), 6)
             if key not in cache:
                 fr = {c: (m, m * ratio) for c, m in current.items()}
                 fr[crane] = (float(mu), float(mu) * ratio)
-                pred = predict_pins(model_cfg, rec, cranes=cranes, settle_s=0.0, friction=fr)
-                ic = pred.cranes.index(crane)
-                steps = {}
-                for i in range(pred.model_pin_force_N.shape[2]):
-                    wire = wire_force_from_pin(pred.model_pin_force_N[:, ic, i], beta)
-                    for st in measure_steps(pred.model_t_s, wire, i + 1, cal.operations):
-                        steps[(st.operation, st.sensor_id)] = st.percent
-                cache[key] = steps
+                steps = model_steps(model_cfg, rec, cranes, {crane: cal.operations}, fr)
+                cache[key] = {(op, sid): v for (_, op, sid), v in steps.items()}
                 if progress is not None:
                     progress(f"crane {crane} in waves: mu_kin {mu:.4f}")
             return cache[key]
@@ -133,3 +121,34 @@ def fit_with_waves(cfg: Config, rec: Recording, calibrations: Sequence[CraneCali
                              rms_step_misfit_percent=rms,
                              model_steps_percent=model_steps_for(mu_kin))
     return [out.get(c.crane, c) for c in calibrations]
+
+
+def model_config(cfg: Config, calibrations: Iterable[CraneCalibration]) -> Config:
+    """``cfg`` with the load mass the pins carried before the first operation: the
+    calibrations' suspended weights (block + rigging + load) less the blocks and the rigging
+    [t], at least 1 t."""
+    cals = list(calibrations)
+    suspended_t = sum(c.load_N for c in cals) / cfg.gravity_m_per_s2 / 1000.0
+    blocks_t = sum(cfg.cranes[c.crane].block_mass_kg for c in cals) / 1000.0
+    return replace(cfg, load=replace(
+        cfg.load, mass_t=max(suspended_t - blocks_t - cfg.load.rigging_mass_t, 1.0)))
+
+
+def model_steps(model_cfg: Config, rec: Recording, cranes: Sequence[str] | None,
+                operations: Mapping[str, Sequence[Operation]],
+                friction: Mapping[str, tuple[float, float]] | None = None,
+                ) -> dict[tuple[str, Operation, int], float]:
+    """The steps [%] of the model's measuring-sheave wire forces across each crane's
+    operations, measured as `calibrate` measures the pins' (no free-hanging mask): one
+    :func:`~hoist_estimator.diagnosis.prediction.predict_pins` run of the lift ``cranes``
+    (None: the bag's) with ``friction`` per crane, keyed (crane, operation, sensor id)."""
+    pred = predict_pins(model_cfg, rec, cranes=cranes, settle_s=0.0, friction=friction)
+    out = {}
+    for crane, ops in operations.items():
+        ic = pred.cranes.index(crane)
+        beta = crane_config(model_cfg, crane)[1].pins.beta_rad
+        for i in range(pred.model_pin_force_N.shape[2]):
+            wire = wire_force_from_pin(pred.model_pin_force_N[:, ic, i], beta)
+            for st in measure_steps(pred.model_t_s, wire, i + 1, ops):
+                out[(crane, st.operation, st.sensor_id)] = st.percent
+    return out

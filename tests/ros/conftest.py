@@ -45,7 +45,11 @@ def worker_domain_id():
 #: beyond the default 0.25 s). Inputs are applied in stamp order either way, so the window
 #: delays the estimates without changing them.
 LIVE_REORDER_S = 1.0
-LIVE_NODE_ARGS = ("-p", f"reorder_latency_s:={LIVE_REORDER_S}")
+
+
+def reorder_args(reorder_s: float) -> tuple[str, ...]:
+    """The node's ROS arguments for a reorder window of ``reorder_s`` [s]."""
+    return ("-p", f"reorder_latency_s:={reorder_s}")
 
 
 def settle_s(reorder_s: float = 0.25) -> float:

@@ -19,7 +19,7 @@ from hoist_estimator.simulation.crane_ops import CraneOpsScenario, simulate_cran
 from hoist_estimator.simulation.recording import PinStream
 from hoist_estimator.simulation.schedule import WinchOperation
 
-from .conftest import HERE, LIVE_REORDER_S, settle_s, spawn
+from .conftest import HERE, LIVE_REORDER_S, reorder_args, settle_s, spawn
 
 CFG = load_config()
 CLI = [sys.executable, "-m", "hoist_estimator.cli"]
@@ -60,7 +60,7 @@ def _run_live(bag, env, rate, extra=None, record_s=60.0, echo=False, reorder_s=N
     """Node, recorder (and ``extra`` scripts) up, the bag played at ``rate``; the node runs with
     ``reorder_s`` as its reorder window [s] if given, and is stopped once the bag's last window
     has been released."""
-    args = [] if reorder_s is None else ["-p", f"reorder_latency_s:={reorder_s}"]
+    args = () if reorder_s is None else reorder_args(reorder_s)
     node = _start(CLI + ["node", "--ros-args", "-p", "cranes:=[ps]", *args], env)
     echo_proc = (_start(CLI + ["echo", "/crane/ps/hook_load", "--count", "3", "--timeout", "60"],
                         env) if echo else None)

@@ -21,7 +21,7 @@ from hoist_estimator.io.recording_bag import read_recording, write_recording
 
 from tests.io.test_standard_bags import STD_PARAMS, twin_lift
 
-from .conftest import HERE, LIVE_NODE_ARGS, LIVE_REORDER_S, REPO, settle_s, spawn
+from .conftest import HERE, LIVE_REORDER_S, REPO, reorder_args, settle_s, spawn
 from .test_node import _start, _stop
 
 CFG = load_config()
@@ -46,7 +46,7 @@ def test_live_node_on_standard_messages_matches_the_replay_of_its_twin(twins, ro
     own, std = twins
     env = _env(ros_env)
     node = _start(CLI + ["node", "--ros-args", "--params-file", str(REPO / STD_PARAMS),
-                         "-p", "cranes:=[ps]", *LIVE_NODE_ARGS], env)
+                         "-p", "cranes:=[ps]", *reorder_args(LIVE_REORDER_S)], env)
     rec = spawn("record_topics.py", "ps", "60", "--diagnostics=/diagnostics", env=env)
     assert json.loads(rec.stdout.readline())["kind"] == "ready"
     time.sleep(1.0)
@@ -92,7 +92,7 @@ def test_float64_pins_without_header_are_stamped_on_arrival(twins, ros_env, tmp_
         "          pin2: {type: float64, topic: crane/ps/cell2_kN, scale: 1000.0}\n",
         encoding="utf-8")
     node = _start(CLI + ["node", "--ros-args", "--params-file", str(params),
-                         "-p", "cranes:=[ps]", *LIVE_NODE_ARGS], env)
+                         "-p", "cranes:=[ps]"], env)
     rec = spawn("record_topics.py", "ps", "40", "--diagnostics=/diagnostics", env=env)
     assert json.loads(rec.stdout.readline())["kind"] == "ready"
     pub = spawn("pub_float64.py", "crane/ps/cell1_kN,crane/ps/cell2_kN", "1500.0", "4", "10",

@@ -64,7 +64,7 @@ def test_a_pin_stamped_an_hour_ahead_is_rejected_and_the_estimates_go_on(bag, sc
     detect_s = raised[0]["t"] - sent_at
     # (an input alarm carries the node's input time, up to the reorder window before the stamp
     # of the sample that raised it)
-    assert -(LIVE_REORDER_S + 0.5) < detect_s < 0.5, detect_s
+    assert -(LIVE_REORDER_S + 0.25) < detect_s < 0.5, detect_s
     cleared = [a for a in alarms if a["code"] == "INPUT_INVALID" and a["level"] == 0]
     assert cleared and cleared[0]["t"] > raised[0]["t"]
     assert bad > t_end + 3000
