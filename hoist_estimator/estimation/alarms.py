@@ -14,7 +14,8 @@ Codes (``HookLoadAlarm.msg``) and their rules, with ``cfg`` the ``alarms:`` sect
   overload_clear_fraction x rated (hysteresis).
 - ``DAF_EXCEEDED`` (WARN): DAF > daf_design; clears below daf_design - DAF_CLEAR_MARGIN (0.02).
 - ``SLACK_WIRE`` (ERROR): smallest fall/sling tension < slack_min_tension_N; clears at or
-  above it.
+  above it. The estimator gives the model's smallest fall tension scaled to the estimated
+  static load on the falls (hook load and block).
 - ``SENSOR_DISAGREE`` (WARN): |measured - model-predicted pin1 - pin2 difference| >
   sensor_disagree_fraction x the per-pin static force ((static load + block weight) x
   2 cos(beta) / falls),

@@ -826,10 +826,16 @@ class Estimator:
             b1, b2 = c.filter.b(1), c.filter.b(2)
             pred = fs * 2.0 * c.cos_beta * (b1 * model.pin_wire_force_N[0]
                                             - b2 * model.pin_wire_force_N[1])
-        scale = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
+        # the model's smallest fall tension scaled to the estimated static load on the falls:
+        # hook load and block, as the model's falls carry theirs (scaled by the hook load
+        # alone, a block and rigging read a third light before a lift-off took a third off
+        # the falls' tension, though most of it is the block's known weight)
+        carried = model.hook_static_N + c.block_weight_N
+        falls_scale = ((rec.static_load_N + c.block_weight_N) / carried if carried > 0
+                       else 1.0)
         return self.alarms.update(
             t, c.name, hook_load_N=rec.hook_load_N, daf=rec.dynamic_amplification,
-            min_tension_N=model.min_tension_N * scale, pin_difference_N=diff,
+            min_tension_N=model.min_tension_N * falls_scale, pin_difference_N=diff,
             predicted_pin_difference_N=pred, static_load_N=rec.static_load_N,
             residual_N=rec.model_residual_N, residual_sigma_N=c.last_residual_sigma_N,
             friction_scale=c.friction.scale if c.friction.state == CONVERGED else None,

@@ -177,6 +177,9 @@ class CoupledRun:
     support_contact_N : ndarray, shape (n,)
         Upward force of the fixed support on a landed load [N] (:meth:`CoupledLift.land`;
         0 while the load hangs free). A prescribed ``support_N`` comes on top.
+    min_fall_tension_N : ndarray, shape (n, n_cranes)
+        Smallest fall tension of each crane's reeving [N] (the spring element: the smaller
+        circuit's mean fall force), the quantity SLACK_WIRE judges.
     """
 
     t_s: np.ndarray
@@ -190,6 +193,7 @@ class CoupledRun:
     n_stuck: np.ndarray
     free_displacement: np.ndarray
     support_contact_N: np.ndarray
+    min_fall_tension_N: np.ndarray
 
     def motion(self, name: str) -> np.ndarray:
         """History of one free coordinate (e.g. ``"block_ps.z"``, ``"load.rx"``), shape (n,)."""
@@ -364,9 +368,10 @@ def _coupled_step(dt, presc_now, presc_next, pay_next, sup_next, mb, hk, sp, rv0
 
 
 @njit(cache=True)
-def _record(row, mb, hk, sp, n_cr, rec_hook, rec_hoist, rec_dl, rec_wire, rec_pin, rec_stuck,
-            rec_x, rec_contact):  # pragma: no cover - numba
-    """Write the current outputs into row ``row`` of the record arrays."""
+def _record(row, mb, hk, sp, rv0, rv1, n_cr, spring, rec_hook, rec_hoist, rec_dl, rec_wire,
+            rec_pin, rec_stuck, rec_x, rec_contact, rec_min):  # pragma: no cover - numba
+    """Write the current outputs into row ``row`` of the record arrays (``rec_min``: each
+    crane's smallest fall tension, from its reeving's segments, or the spring's circuits)."""
     state = mb[2]
     dl = mb[11]
     contact = mb[18]
@@ -385,6 +390,19 @@ def _record(row, mb, hk, sp, n_cr, rec_hook, rec_hoist, rec_dl, rec_wire, rec_pi
         for s in range(wire.shape[1]):
             rec_wire[row, c, s] = wire[c, s]
             rec_pin[row, c, s] = pin[c, s]
+        lo = math.inf
+        if spring:
+            inv_falls = sp[13]
+            for g in range(2):
+                lo = min(lo, tension[2 * c + g] * inv_falls[c, g])
+        else:
+            rv = rv0 if c == 0 else rv1
+            is_fall = rv[8]
+            seg_tension = rv[19]
+            for j in range(seg_tension.size):
+                if is_fall[j] > 0.0 and seg_tension[j] < lo:
+                    lo = seg_tension[j]
+        rec_min[row, c] = lo
     for j in range(rec_x.shape[1]):
         rec_x[row, j] = state[0, j]
 
@@ -392,7 +410,7 @@ def _record(row, mb, hk, sp, n_cr, rec_hook, rec_hoist, rec_dl, rec_wire, rec_pi
 @njit(cache=True)
 def _coupled_run(k0, k1, dt, presc, pay, sup, rec_every, mb, hk, sp, rv0, rv1, n_cr, spring,
                  rec_hook, rec_hoist, rec_dl, rec_wire, rec_pin, rec_stuck,
-                 rec_x, rec_contact):  # pragma: no cover - numba
+                 rec_x, rec_contact, rec_min):  # pragma: no cover - numba
     """Steps k0 -> k1 of the series (presc (nt, 9), pay (nt, n_c, n_w), sup (nt,)).
 
     Step k -> k + 1 uses presc[k], presc[k + 1], pay[k + 1], sup[k + 1]; after step k + 1 the
@@ -405,8 +423,9 @@ def _coupled_run(k0, k1, dt, presc, pay, sup, rec_every, mb, hk, sp, rv0, rv1, n
         if not ok:
             return k
         if (k + 1) % rec_every == 0:
-            _record((k + 1) // rec_every, mb, hk, sp, n_cr, rec_hook, rec_hoist, rec_dl,
-                    rec_wire, rec_pin, rec_stuck, rec_x, rec_contact)
+            _record((k + 1) // rec_every, mb, hk, sp, rv0, rv1, n_cr, spring, rec_hook,
+                    rec_hoist, rec_dl, rec_wire, rec_pin, rec_stuck, rec_x, rec_contact,
+                    rec_min)
     return -1
 
 
@@ -860,11 +879,13 @@ class CoupledLift:
         rec = dict(hook=np.zeros((n_rec, n_c)), hoist=np.zeros((n_rec, n_c, 2)),
                    dl=np.zeros((n_rec, n_c, 2)), wire=np.zeros((n_rec, n_c, n_s)),
                    pin=np.zeros((n_rec, n_c, n_s)), stuck=np.zeros((n_rec, n_c), np.int64),
-                   x=np.zeros((n_rec, n_f)), contact=np.zeros(n_rec))
+                   x=np.zeros((n_rec, n_f)), contact=np.zeros(n_rec),
+                   min=np.zeros((n_rec, n_c)))
         self._init_outputs()
-        _record(0, self._mb, self._hk, self._sp, n_c, rec["hook"], rec["hoist"], rec["dl"],
-                rec["wire"], rec["pin"], rec["stuck"], rec["x"], rec["contact"])
         rv0, rv1 = self._kernels()
+        _record(0, self._mb, self._hk, self._sp, rv0, rv1, n_c, self.spring_element,
+                rec["hook"], rec["hoist"], rec["dl"], rec["wire"], rec["pin"], rec["stuck"],
+                rec["x"], rec["contact"], rec["min"])
         k = 0
         chunk = max(1, int(chunk_steps))
         while k < nt - 1:
@@ -872,7 +893,7 @@ class CoupledLift:
             bad = _coupled_run(k, k1, self.dt_s, pr, pay, sup, every, self._mb, self._hk,
                                self._sp, rv0, rv1, n_c, self.spring_element, rec["hook"],
                                rec["hoist"], rec["dl"], rec["wire"], rec["pin"], rec["stuck"],
-                               rec["x"], rec["contact"])
+                               rec["x"], rec["contact"], rec["min"])
             if bad >= 0:
                 self._fail(self._time + bad * self.dt_s)
             k = k1
@@ -885,7 +906,7 @@ class CoupledLift:
         t = np.arange(n_rec) * every * self.dt_s
         return CoupledRun(t, self.crane_names, self.lift.linear.free_names, rec["hook"],
                           rec["hoist"], rec["dl"], rec["wire"], rec["pin"], rec["stuck"],
-                          rec["x"], rec["contact"])
+                          rec["x"], rec["contact"], rec["min"])
 
     def advance(self, duration_s: float, prescribed_end: object,
                 payout_end_m: object | None = None,
@@ -974,7 +995,8 @@ class CoupledLift:
         self._init_outputs()
         tension = self._tension.copy()
         c_prev = None
-        out = dict(hook=[], hoist=[], dl=[], wire=[], pin=[], stuck=[], x=[], contact=[])
+        out = dict(hook=[], hoist=[], dl=[], wire=[], pin=[], stuck=[], x=[], contact=[],
+                   min=[])
         ct = self._contact.copy()
 
         def contact_force(xf, vf, p):
@@ -999,6 +1021,10 @@ class CoupledLift:
             out["pin"].append(np.array(pin, float).reshape(n_c, n_s))
             out["stuck"].append(np.array(stuck, np.int64))
             out["x"].append(xf.copy())
+            if self.spring_element:
+                out["min"].append((ten.reshape(n_c, 2) * self._inv_falls[:n_c]).min(axis=1))
+            else:
+                out["min"].append([r.fall_tensions_N().min() for r in self.reevings])
 
         wire0 = self._wire.copy()
         pin0 = self._pin.copy()
@@ -1051,4 +1077,5 @@ class CoupledLift:
         t = np.arange(nt) * dt
         st = {k: np.array(v_) for k, v_ in out.items()}
         return CoupledRun(t, self.crane_names, lin.free_names, st["hook"], st["hoist"],
-                          st["dl"], st["wire"], st["pin"], st["stuck"], st["x"], st["contact"])
+                          st["dl"], st["wire"], st["pin"], st["stuck"], st["x"], st["contact"],
+                          st["min"])

@@ -175,7 +175,8 @@ def test_kernel_equals_python_reference(spring):
     fast = cl.run(pr, pay, sup)
     cl.reset()
     slow = cl.run_reference(pr, pay, sup)
-    for field in ("hook_load_N", "hoist_force_N", "measuring_wire_force_N", "pin_force_N"):
+    for field in ("hook_load_N", "hoist_force_N", "measuring_wire_force_N", "pin_force_N",
+                  "min_fall_tension_N"):
         a, b = getattr(fast, field), getattr(slow, field)
         scale = np.abs(b - b[0]).max()
         assert scale > 0
