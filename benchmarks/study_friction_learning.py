@@ -12,8 +12,13 @@ operation from the fourth on, the hook-load RMS error after the first 300 s agai
 and against an oracle constant C_f fitted on the whole record, the 2-sigma coverage from the
 start, and the alarms raised; an alarm the truth also calls for (DAF_EXCEEDED where the true
 hook load's amplification over the same window passes the design value, SLACK_WIRE where a
-true pin wire force falls below 1.2 x the slack limit within 2 s) is marked "(true)", any
-other is a false alarm.
+true fall tension, the smallest of the crane's reeving, falls below 1.2 x the slack limit
+within 2 s) is marked "(true)", any other is a false alarm. The JSON has two more per crane:
+for a full lift, the RMS error left if it were 0 from 40 s after the first lower that follows
+the lift-off (``rms_bound_first_lower_percent``: what a learner exact from the first operation
+that tells it the friction could reach); and the pins' wave-band fluctuation over the model's
+(``wave_band_ratio``, see ``_wave_band_ratio``) beside the crane's mu_stat over the model's
+(``mu_stat_mismatch``), the signature a learner of mu_stat in waves would have to read.
 
     .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --jobs 2
     .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --first-seed 6000 \
@@ -24,6 +29,12 @@ other is a false alarm.
 ``--prior previous``: the estimator starts each bag from the parameters it learned on an
 earlier bag of the same cranes (a 20 min ``crane_ops`` lift in the same sea, another seed,
 the default config's load), as the node does after its first lift on a vessel.
+
+``--prior truth`` and ``--prior truth_mu_kin`` are oracles: the estimator's config has the
+crane's own friction, both factors (``truth``) or its mu_kin with mu_stat at the config's
+ratio to it (``truth_mu_kin``: what an estimator that knew mu_kin exactly and nothing of
+mu_stat could do), and it learns from there as from the config. They bound what learning
+mu_kin alone, or both factors, can reach on the same bags.
 
 Writes ``benchmarks/results/friction_learning.json`` and ``.md``.
 """
@@ -58,8 +69,9 @@ def draw(seed: int, scenarios: tuple[str, ...] = ("crane_ops",)) -> dict:
     return case
 
 
-def _true_alarm(a, tr, cfg) -> bool:
-    """Whether the truth calls for alarm event ``a`` too (see module docstring)."""
+def _true_alarm(a, tr, cfg, min_fall) -> bool:
+    """Whether the truth calls for alarm event ``a`` too (see module docstring);
+    ``min_fall``: (times [s], the crane's smallest fall tension [N])."""
     t = tr.t_s
     if a.code == "DAF_EXCEEDED":
         m = (t >= a.t_s - cfg.alarms.daf_window_s) & (t <= a.t_s)
@@ -67,10 +79,40 @@ def _true_alarm(a, tr, cfg) -> bool:
         return bool(ok.any() and np.max(tr.hook_load_N[ok] / tr.static_load_N[ok])
                     > cfg.alarms.daf_design - 0.02)
     if a.code == "SLACK_WIRE":
-        m = np.abs(t - a.t_s) <= 2.0
-        return bool(m.any() and np.min(tr.pin_wire_force_N[m])
-                    < 1.2 * cfg.alarms.slack_min_tension_N)
+        tf, lowest = min_fall
+        m = np.abs(tf - a.t_s) <= 2.0
+        return bool(m.any() and np.min(lowest[m]) < 1.2 * cfg.alarms.slack_min_tension_N)
     return False
+
+
+def _wave_band_ratio(est: dict, rec, late: np.ndarray, phases: dict) -> tuple[float, float]:
+    """The pins' wave-band fluctuation over the model's, free hanging with the winches idle
+    (20 s after an operation on, after the first 300 s, outside the lift-off and set-down):
+    the 1-sigma of the pins' sum in hook-load terms (``plc_load_N``, its constant C_f 1) and
+    of the model's pins (that less ``model_residual_N``), both band-passed to 4-20 s periods
+    [-]; and the model's 1-sigma [kN]. The model runs with mu_stat at the config's ratio to
+    the learned mu_kin: a crane whose sheaves hold more (mu_stat higher) shows less."""
+    from scipy.signal import butter, sosfiltfilt
+    t = est["t_s"]
+    meas = est["plc_load_N"]
+    model = meas - est["model_residual_N"]
+    ok = np.isfinite(meas) & np.isfinite(model)
+    if ok.sum() < 1000:
+        return float("nan"), float("nan")
+    dt = float(np.median(np.diff(t)))
+    sos = butter(2, [1.0 / 20.0, 1.0 / 4.0], btype="band", fs=1.0 / dt, output="sos")
+    fill = lambda x: np.interp(t, t[ok], x[ok])  # noqa: E731
+    bm, bo = sosfiltfilt(sos, fill(meas)), sosfiltfilt(sos, fill(model))
+    use = late & ok & (est["winch_mode"] == 0)
+    ends = [op[0] + abs(op[1]) / op[2] for op in rec.meta.get("operations", [])]
+    for e in ends:
+        use &= ~((t >= e) & (t < e + 20.0))
+    for a, b in (phases.get("transfer"), phases.get("set_down")) if "transfer" in phases else ():
+        use &= ~((t >= a - 20.0) & (t <= b + 20.0))
+    if use.sum() < 600:
+        return float("nan"), float("nan")
+    so = float(np.std(bo[use]))
+    return (float(np.std(bm[use]) / so) if so > 0 else float("nan")), so / 1e3
 
 
 def run_case(case: dict) -> dict:
@@ -96,15 +138,23 @@ def run_case(case: dict) -> dict:
         rec0, _ = simulate_lift(cfg, before)
         learned = replay(cfg, rec0.without_truth()).estimator.learned_parameters("previous lift")
         prior = {c: learned.friction[c].mu_kin / mk - 1.0 for c in learned.friction}
-    rec, _ = simulate_lift(truth_cfg, sc)
+    rec, run = simulate_lift(truth_cfg, sc)
     t1 = time.perf_counter()
-    res = replay(cfg, rec.without_truth(), learned=learned)
+    est_cfg = cfg
+    if case.get("prior") in ("truth", "truth_mu_kin"):
+        # an oracle: the estimator's config has the crane's friction (both factors, or
+        # mu_kin with mu_stat at the config's ratio to it)
+        est_ms = ms if case["prior"] == "truth" else max(f.mu_stat * case["k_kin"], mk)
+        est_cfg = dataclasses.replace(cfg, effects=dataclasses.replace(
+            cfg.effects, sheave_friction=dataclasses.replace(f, mu_kin=mk, mu_stat=est_ms)))
+    res = replay(est_cfg, rec.without_truth(), learned=learned)
     t2 = time.perf_counter()
     out = dict(case, mu_kin_truth=mk, mu_stat_truth=ms, replay_s=t2 - t1, simulate_s=t1 - t0,
                prior_mu_kin_error=prior, cranes={})
     rms = lambda x: float(np.sqrt(np.mean(x ** 2)))  # noqa: E731
     for c, est in res.estimates.items():
         tr = rec.truth_of(c)
+        min_fall = (run.t_s, run.min_fall_tension_N[:, run.crane_names.index(c)])
         t = est["t_s"]
         h = np.interp(t, tr.t_s, tr.hook_load_N)
         ok = np.isfinite(est["plc_load_N"])
@@ -122,6 +172,17 @@ def run_case(case: dict) -> dict:
         set_down = [e for (t_end, e) in ops[3:] if any(a <= t_end <= b for a, b in transfer)]
         fl = res.estimator.friction(c)
         mean_h = float(np.mean(h[late]))
+        # what the static error 40 s after the first operation that reverses the lift-off's
+        # hoist (the first lower after it) and every error after it at 0 leaves: a bound
+        # for a learner that reads the level through the config's friction until then
+        err = est["hook_load_N"] - h
+        lowers = [op[0] + abs(op[1]) / op[2] for op in rec.meta.get("operations", [])
+                  if "transfer" in phases and op[1] > 0 and op[0] > phases["transfer"][1]]
+        bound = float("nan")
+        if lowers:
+            zeroed = np.where(t >= lowers[0] + 40.0, 0.0, err)
+            bound = 100 * rms(zeroed[late]) / mean_h
+        ratio, ratio_model = _wave_band_ratio(est, rec, late, phases)
         out["cranes"][c] = {
             "scale": fl.scale, "scale_sigma": fl.log_sigma, "state": fl.state,
             "mu_kin_error": fl.mu_kin / mk - 1.0, "operations": fl.operations,
@@ -133,12 +194,15 @@ def run_case(case: dict) -> dict:
             "estimate_rms_percent": 100 * rms(est["hook_load_N"][late] - h[late]) / mean_h,
             "plc_rms_percent": 100 * rms(est["plc_load_N"][late] - h[late]) / mean_h,
             "oracle_cf_rms_percent": 100 * rms(a * raw[late] - block - h[late]) / mean_h,
+            "rms_bound_first_lower_percent": bound,
+            "wave_band_ratio": ratio, "wave_band_model_kN": ratio_model,
+            "mu_stat_mismatch": ms / (fl.scale * f.mu_stat),
             "coverage_2sigma": float(np.mean(np.abs(est["hook_load_N"][ok] - h[ok])
                                              <= 2 * est["hook_load_sigma_N"][ok])),
-            "alarms": sorted({a.code + (" (true)" if _true_alarm(a, tr, cfg) else "")
+            "alarms": sorted({a.code + (" (true)" if _true_alarm(a, tr, cfg, min_fall) else "")
                               for a in res.alarms if a.level > 0 and a.crane == c}),
             "false_alarms": sum(1 for a in res.alarms if a.level > 0 and a.crane == c
-                                and not _true_alarm(a, tr, cfg)),
+                                and not _true_alarm(a, tr, cfg, min_fall)),
         }
     return out
 
@@ -169,6 +233,14 @@ def summarise(results: list[dict]) -> str:
             "2-sigma coverage | alarms |\n|" + "---|" * 14)
     n = sum(len(r["cranes"]) for r in results)
     n_false = sum(v.get("false_alarms", 0) for r in results for v in r["cranes"].values())
+    # full lifts: the bound of a learner exact from 40 s after the first lower on
+    bounds = [(v["plc_rms_percent"], v["estimate_rms_percent"], v["rms_bound_first_lower_percent"])
+              for r in results if r.get("scenario") == "full_lift" for v in r["cranes"].values()
+              if math.isfinite(v.get("rms_bound_first_lower_percent", math.nan))]
+    bound_line = (f" Full lifts: {sum(p >= 5 * e for p, e, _ in bounds)} of {len(bounds)} cranes "
+                  f">= 5x the PLC; exact from 40 s after the first lower that follows the lift-off "
+                  f"(the error 0 from then on), {sum(p >= 5 * b for p, _, b in bounds)} of "
+                  f"{len(bounds)} would be." if bounds else "")
     cov = [v["coverage_2sigma"] for r in results for v in r["cranes"].values()]
     return (f"{head}\n" + "\n".join(rows) +
             f"\n\nStatic error <= 0.5 % 40 s after an operation (4th on): {within} of "
@@ -178,7 +250,8 @@ def summarise(results: list[dict]) -> str:
                f"carrying block and rigging only) within {100 * max(map(abs, trans)):.1f} %"
                if trans else "") + ". Estimate >= 5x better "
             f"than plc_load and >= 2x better than the oracle constant C_f: {n_ok} of {n} cranes. "
-            f"2-sigma coverage {min(cov):.3f}-{max(cov):.3f}. False alarms: {n_false}.\n")
+            f"2-sigma coverage {min(cov):.3f}-{max(cov):.3f}. False alarms: {n_false}."
+            f"{bound_line}\n")
 
 
 def main(argv=None) -> int:
@@ -186,9 +259,12 @@ def main(argv=None) -> int:
     ap.add_argument("--name", default="friction_learning")
     ap.add_argument("--scenarios", default="crane_ops",
                     help="comma-separated scenarios, one drawn per case (crane_ops, full_lift)")
-    ap.add_argument("--prior", choices=("config", "previous"), default="config",
-                    help="start from the config's friction (default) or from the parameters "
-                         "learned on an earlier bag of the same cranes")
+    ap.add_argument("--prior", choices=("config", "previous", "truth", "truth_mu_kin"),
+                    default="config",
+                    help="start from the config's friction (default), from the parameters "
+                         "learned on an earlier bag of the same cranes, or (oracles) from a "
+                         "config with the crane's own friction: both factors (truth) or its "
+                         "mu_kin with mu_stat at the config's ratio (truth_mu_kin)")
     a = ap.parse_args(argv)
     scen = tuple(x.strip() for x in a.scenarios.split(",") if x.strip())
     cases = [dict(draw(a.first_seed + i, scen), prior=a.prior) for i in range(a.cases)]
