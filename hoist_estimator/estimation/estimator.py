@@ -664,22 +664,42 @@ class Estimator:
         at = {}     # the model at a pin's stamp (the history does not change in here)
         if c.pending:
             noise_var = c.noise_wire_N ** 2
-            for p in c.pending:
-                ts, sid = p.t_s, p.sensor_id
-                m = at[ts] = self._model_at(c, ts)
+
+            def reading(p: PinSample):
+                """(ci, z, r, c_i b_i, implied level) of a pin sample, None without a model
+                at its stamp: the model's correction ratio at the pin, the static wire force
+                (the measured one less the model's dynamic part; the friction ratio applies
+                to the dynamic part too) and its variance [-, N, N^2, -, N]."""
+                m = at[p.t_s] = at.get(p.t_s) or self._model_at(c, p.t_s)
+                sid = p.sensor_id
                 if m is None or not 1 <= sid <= min(c.n_sensors, m.pin_wire_force_N.size):
-                    continue
+                    return None
                 f_model = m.fall_force_N / falls
                 ci = m.pin_wire_force_N[sid - 1] / f_model
                 dyn = f_model - f_static_model
-                wire = 0.5 * p.pin_force_N / c.cos_beta
-                # the pin's static wire force: the measured one less the model's dynamic part
-                # (the friction ratio applies to the dynamic part too)
-                z = wire - ci * dyn
+                z = 0.5 * p.pin_force_N / c.cos_beta - ci * dyn
                 r = noise_var + (s.dynamic_uncertainty * ci * dyn) ** 2 + 1.0
                 cb = ci * filt.b(sid)
+                return ci, z, r, cb, (z / cb if cb > 0 else float("nan"))
+
+            pending = c.pending
+            for k, p in enumerate(pending):
+                ts, sid = p.t_s, p.sensor_id
+                if k == 0 or pending[k - 1].t_s != ts:
+                    # a new stamp: the gate's pair test sees every pin read at it, not the
+                    # other pin's reading a sample before (both pins stepping together in a
+                    # wave group held out the first of them as disagreeing)
+                    for q in pending[k + 1:]:
+                        if q.t_s != ts:
+                            break
+                        other = reading(q)
+                        if other is not None:
+                            gate.preview(q.sensor_id, other[4])
+                got = reading(p)
+                if got is None:
+                    continue
+                ci, z, r, cb, implied = got
                 f = filt.f
-                implied = z / cb if cb > 0 else float("nan")
                 sig_rel = math.sqrt(r / cb ** 2 + filt.f_var) / f if cb > 0 and f > 0 else 0.0
                 verdict = gate.check(ts, sid, p.pin_force_N, implied, f, sig_rel,
                                      operating or filt.awaiting_attribution, abs(ci - 1.0))

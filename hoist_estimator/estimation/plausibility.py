@@ -19,7 +19,8 @@ The gate tests each reading against what the physics allows before the filter se
   model carries their friction ratio; in waves their sheaves slip at different moments too,
   as the dynamic uncertainty in the sigma says); the one further from ``f`` is
   the odd one out (while they move, the pins' sheaves slip at different moments, up to a
-  whole friction step apart, and only the level test applies);
+  whole friction step apart, and only the level test applies). Pins read at one stamp are
+  compared at it (:meth:`PinGate.preview`), not with the other's reading a sample before;
 * **stuck**: a reading bit-identical to the last ``stuck_samples`` of its pin is a frozen
   channel (real pins always carry noise).
 
@@ -204,6 +205,12 @@ class PinGate:
                                  f"{100 * pair:+.1f} % (limit {100 * pair_limit:.1f} %)",
                                  dev, pair_limit, pair=True)
         return self._ok(st, t_s)
+
+    def preview(self, sensor_id: int, implied_N: float) -> None:
+        """The implied level [N] of a reading of ``sensor_id`` that will be checked next, at
+        the stamp of the one being checked now: the pair test compares readings of the same
+        instant where the pins are read together."""
+        self._state(sensor_id).last_implied = implied_N
 
     def _ok(self, st: _PinState, t_s: float) -> PinVerdict:
         st.bad_since = None

@@ -155,3 +155,30 @@ def test_idle_pins_may_move_together_within_a_share_of_the_friction_step():
     assert alone.check(0.0, 2, 2e6, f, f, 0.003, False, step).accept
     v = alone.check(0.1, 1, 2.05e6, 1.026 * f, f, 0.003, False, step)
     assert not v.accept and "other pin" in v.reason
+
+
+def test_pins_stepping_together_at_one_stamp_are_compared_at_that_stamp():
+    """Both pins read 3 % up at the same stamp (the crane's stuck sheaves letting part of a
+    6.5 % friction step go in a wave group): the pair test compares the first with the
+    second's reading at that stamp (``PinGate.preview``, as the estimator does for the pins of
+    a stamp) and holds neither out; compared with the second's reading a sample before, the
+    first was held out as disagreeing by 3 %. A pin that steps alone is still held out."""
+    f, step = 1.0e6, 0.065
+    for preview in (True, False):
+        g = PinGate(2)
+        assert g.check(0.0, 1, 2e6, f, f, 0.003, False, step).accept
+        assert g.check(0.0, 2, 2e6, f, f, 0.003, False, step).accept
+        if preview:
+            g.preview(2, 1.03 * f)
+        first = g.check(0.1, 1, 2.06e6, 1.03 * f, f, 0.003, False, step)
+        second = g.check(0.1, 2, 2.06e6, 1.03 * f, f, 0.003, False, step)
+        assert second.accept
+        assert first.accept == preview, first
+        if not preview:
+            assert "other pin" in first.reason and first.deviation == pytest.approx(0.03)
+    alone = PinGate(2)
+    assert alone.check(0.0, 1, 2e6, f, f, 0.003, False, step).accept
+    assert alone.check(0.0, 2, 2e6, f, f, 0.003, False, step).accept
+    alone.preview(2, f)
+    v = alone.check(0.1, 1, 2.06e6, 1.03 * f, f, 0.003, False, step)
+    assert not v.accept and "other pin" in v.reason
