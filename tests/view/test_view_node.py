@@ -47,10 +47,13 @@ def test_view_of_the_live_node_fed_by_a_bag(view_env, tmp_path):
         browser.wait_for("document.getElementById('hook-ps') !== null && "
                          "document.getElementById('hook-ps').dataset.value !== ''", 90)
         estimates: list[dict] = []
-        matched = gaps = 0
+        matched = gaps = late = 0
         # the page against what the watcher received in the last second, five times; a look
         # with nothing received in that second (a process of the five starved on a loaded
-        # 2-core machine) compares nothing and is taken again, up to 15 such
+        # 2-core machine) compares nothing and is taken again, up to 15 such; a look that
+        # shows an estimate of the second before that one (the browser's page a second
+        # behind on such a machine: 3072.85 t shown, 3074.5-3076.0 t received) is taken
+        # again, up to 5 such, and one that matches nothing of the last 2 s fails
         while matched < 5:
             time.sleep(0.3)
             shown = float(browser.evaluate("document.getElementById('hook-ps').textContent"))
@@ -61,7 +64,14 @@ def test_view_of_the_live_node_fed_by_a_bag(view_env, tmp_path):
                 gaps += 1
                 assert gaps <= 15, f"no estimate received in the last second, {gaps} times"
                 continue
-            assert min(abs(h - shown) for h in recent) <= 0.05, (shown, recent[-5:])
+            if min(abs(h - shown) for h in recent) > 0.05:
+                before = [x["hook"] * T_PER_N for x in estimates
+                          if t_page - 2.0 <= x["t"] < t_page - 1.0]
+                assert before and min(abs(h - shown) for h in before) <= 0.05, (
+                    shown, recent[-5:], before[-5:])
+                late += 1
+                assert late <= 5, f"the page a second behind the node {late} times"
+                continue
             matched += 1
         # the node stops while the bag plays on: the stale banner within 2 s of its last
         # estimate
@@ -90,7 +100,7 @@ def test_view_of_the_live_node_fed_by_a_bag(view_env, tmp_path):
         assert t_row - t_alarm < 1.0, t_row - t_alarm
         browser.screenshot(tmp_path / "view_node.png")
         print(f"node: page matched 5 times ({gaps} looks with no estimate in the second "
-              f"before); stale banner {1000 * (t_banner - t_last):.0f} ms after its last "
+              f"before, {late} a second behind); stale banner {1000 * (t_banner - t_last):.0f} ms after its last "
               f"estimate; SENSOR_STALE on the page {1000 * (t_row - t_alarm):.0f} ms after its "
               f"message")
     finally:
