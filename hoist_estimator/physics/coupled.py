@@ -69,7 +69,8 @@ from hoist_estimator.physics import wire as _wire_module
 from hoist_estimator.physics.connectors import relative_motion_matrix
 from hoist_estimator.physics.lift import LiftModel, _hoist_corrected_step
 from hoist_estimator.physics.multibody import NewmarkIntegrator, _outputs
-from hoist_estimator.physics.sheave_chain import ReevingModel, _advance_prescribed
+from hoist_estimator.physics.sheave_chain import (ReevingModel, _advance_prescribed,
+                                                  _min_fall_tension)
 
 __all__ = ["CoupledLift", "CoupledRun", "CoupledSample", "hook_load_rows", "quasi_static_free",
            "LANDING_STIFFNESS_N_PER_M", "LANDING_DAMPING_RATIO"]
@@ -395,13 +396,10 @@ def _record(row, mb, hk, sp, rv0, rv1, n_cr, spring, rec_hook, rec_hoist, rec_dl
             inv_falls = sp[13]
             for g in range(2):
                 lo = min(lo, tension[2 * c + g] * inv_falls[c, g])
+        elif c == 0:
+            lo = _min_fall_tension(rv0)
         else:
-            rv = rv0 if c == 0 else rv1
-            is_fall = rv[8]
-            seg_tension = rv[19]
-            for j in range(seg_tension.size):
-                if is_fall[j] > 0.0 and seg_tension[j] < lo:
-                    lo = seg_tension[j]
+            lo = _min_fall_tension(rv1)
         rec_min[row, c] = lo
     for j in range(rec_x.shape[1]):
         rec_x[row, j] = state[0, j]

@@ -1402,6 +1402,19 @@ def _integrate(t_out, pay, z_tar, f_hook, h_max, p_cur, sh_off, seg_off, lw, rw,
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
+def _min_fall_tension(args):
+    """Smallest fall tension [N] of the current state of a model's
+    :meth:`ReevingModel.kernel_args` (what :meth:`ReevingModel.fall_tensions_N` holds)."""
+    (h_max, p_cur, sh_off, seg_off, lw, rw, geo, wire, afall, msh, cwrap, rho, par, u, v, zw,
+     bvel, stuck, sgn, tension, trial, ws, wh, cnt, pbuf, cbuf, meas_seg, cos_beta, v1e) = args
+    lo = math.inf
+    for j in range(tension.size):
+        if afall[j] > 0.0 and tension[j] < lo:
+            lo = tension[j]
+    return lo
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _advance_prescribed(args, dt, pay_end, z_end, w_end, fall_force, stiffness, wire_force,
                         pin_force):
     """Advance one reeving with prescribed per-circuit block motion by dt [s] (coupling kernel).
