@@ -839,20 +839,20 @@ class Estimator:
 
     def _crane_alarms(self, c: _Crane, t: float, rec: HookLoadEstimateRecord,
                       model: PlantOutput, fresh: dict[int, PinSample]) -> list[AlarmEvent]:
-        diff = pred = None
-        if 1 in fresh and 2 in fresh and model.pin_wire_force_N.size >= 2:
-            diff = fresh[1].pin_force_N - fresh[2].pin_force_N
-            fs = rec.static_load_N / model.hook_static_N if model.hook_static_N > 0 else 1.0
-            b1, b2 = c.filter.b(1), c.filter.b(2)
-            pred = fs * 2.0 * c.cos_beta * (b1 * model.pin_wire_force_N[0]
-                                            - b2 * model.pin_wire_force_N[1])
-        # the model's smallest fall tension scaled to the estimated static load on the falls:
-        # hook load and block, as the model's falls carry theirs (scaled by the hook load
-        # alone, a block and rigging read a third light before a lift-off took a third off
-        # the falls' tension, though most of it is the block's known weight)
+        # the model's falls scaled to the estimated static load on them: hook load and block,
+        # as the model's falls carry theirs (scaled by the hook load alone, a block and
+        # rigging read a third light before a lift-off took a third off the falls' tension,
+        # though most of it is the block's known weight); the smallest fall tension and the
+        # pins' predicted difference both follow the falls' load, as the residual does
         carried = model.hook_static_N + c.block_weight_N
         falls_scale = ((rec.static_load_N + c.block_weight_N) / carried if carried > 0
                        else 1.0)
+        diff = pred = None
+        if 1 in fresh and 2 in fresh and model.pin_wire_force_N.size >= 2:
+            diff = fresh[1].pin_force_N - fresh[2].pin_force_N
+            b1, b2 = c.filter.b(1), c.filter.b(2)
+            pred = falls_scale * 2.0 * c.cos_beta * (b1 * model.pin_wire_force_N[0]
+                                                     - b2 * model.pin_wire_force_N[1])
         return self.alarms.update(
             t, c.name, hook_load_N=rec.hook_load_N, daf=rec.dynamic_amplification,
             min_tension_N=model.min_tension_N * falls_scale, pin_difference_N=diff,
