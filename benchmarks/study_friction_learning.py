@@ -85,6 +85,15 @@ def _true_alarm(a, tr, cfg, min_fall) -> bool:
     return False
 
 
+def _operations(rec) -> list:
+    """The recording's winch operations (``meta["operations"]``: start [s], payout per winch
+    [m], speed [m/s]) as :class:`WinchOperation`, with the speed ramps the scenarios give
+    them (their ends, ``t_end_s``, include the ramps)."""
+    from hoist_estimator.simulation.schedule import WinchOperation
+    return [WinchOperation(float(t0), float(p), float(v))
+            for t0, p, v in rec.meta.get("operations", [])]
+
+
 def _wave_band_ratio(est: dict, rec, late: np.ndarray, phases: dict) -> tuple[float, float]:
     """The pins' wave-band fluctuation over the model's, free hanging with the winches idle
     (20 s after an operation on, after the first 300 s, outside the lift-off and set-down):
@@ -104,7 +113,7 @@ def _wave_band_ratio(est: dict, rec, late: np.ndarray, phases: dict) -> tuple[fl
     fill = lambda x: np.interp(t, t[ok], x[ok])  # noqa: E731
     bm, bo = sosfiltfilt(sos, fill(meas)), sosfiltfilt(sos, fill(model))
     use = late & ok & (est["winch_mode"] == 0)
-    ends = [op[0] + abs(op[1]) / op[2] for op in rec.meta.get("operations", [])]
+    ends = [op.t_end_s for op in _operations(rec)]
     for e in ends:
         use &= ~((t >= e) & (t < e + 20.0))
     for a, b in (phases.get("transfer"), phases.get("set_down")) if "transfer" in phases else ():
@@ -176,8 +185,9 @@ def run_case(case: dict) -> dict:
         # hoist (the first lower after it) and every error after it at 0 leaves: a bound
         # for a learner that reads the level through the config's friction until then
         err = est["hook_load_N"] - h
-        lowers = [op[0] + abs(op[1]) / op[2] for op in rec.meta.get("operations", [])
-                  if "transfer" in phases and op[1] > 0 and op[0] > phases["transfer"][1]]
+        lowers = [op.t_end_s for op in _operations(rec)
+                  if "transfer" in phases and op.payout_m > 0
+                  and op.t_start_s > phases["transfer"][1]]
         bound = float("nan")
         if lowers:
             zeroed = np.where(t >= lowers[0] + 40.0, 0.0, err)
