@@ -20,7 +20,8 @@ Codes (``HookLoadAlarm.msg``) and their rules, with ``cfg`` the ``alarms:`` sect
   sensor_disagree_fraction x the per-pin static force ((static load + block weight) x
   2 cos(beta) / falls),
   floored at ``CraneAlarmLimits.pin_difference_floor_N``, plus ``PREDICTED_DIFFERENCE_SHARE``
-  of the predicted difference's size; clears at or below it.
+  of the predicted difference's size, at every evaluation for ``DISAGREE_RAISE_DELAY_S``;
+  clears at or below it.
 - ``SENSOR_STALE`` (STALE): the MRU or one of the crane's own inputs (state, pins) is stale;
   clears when all are fresh.
 - ``INPUT_INVALID`` (WARN): an invalid input concerning the crane; clears once
@@ -80,6 +81,14 @@ DISAGREE_FLOOR_SIGMAS = 5.0
 #: half of itself while the winches move and after (a set-down at twice the config's friction
 #: and 0.6 of its ratio in the friction-learning study), with both pins sound.
 PREDICTED_DIFFERENCE_SHARE = 0.5
+
+#: SENSOR_DISAGREE is raised only when the pins' difference has stayed beyond its limit this
+#: long [s]: a failed or drifting pin disagrees for as long as it is faulty, while the sheaves
+#: between the two pins slipping at once swing their difference by tens of kN for a fraction
+#: of a second (a set-down at 1.9 x the config's friction: -15 to +30 kN within 0.6 s, one
+#: 10 Hz sample beyond the 26.5 kN limit, with both pins sound). A pin that is wrong at
+#: single readings only is an invalid input (INPUT_INVALID, the plausibility gate).
+DISAGREE_RAISE_DELAY_S = 1.0
 
 #: Absolute tolerance on time comparisons [s].
 _TIME_EPS_S = 1e-9
@@ -365,14 +374,17 @@ class AlarmManager:
                 if model_part > 0.0:
                     why += (f" + {100 * PREDICTED_DIFFERENCE_SHARE:g} % of the modelled "
                             f"{abs(predicted) / 1e3:.1f} kN")
+                latch = latches["SENSOR_DISAGREE"]
+                over = deviation > limit
+                since = latch.true_since if (over and latch.true_since is not None) else t
                 self._evaluate(
                     events, state, crane, "SENSOR_DISAGREE", t, Level.WARN,
                     raise_now=deviation > limit, hold_now=deviation > limit, value=deviation,
-                    limit=limit, clear_limit=limit,
+                    limit=limit, clear_limit=limit, raise_delay=DISAGREE_RAISE_DELAY_S,
                     raise_msg=lambda: (
                         f"load pins differ by {measured / 1e3:.1f} kN, {deviation / 1e3:.1f} kN "
                         f"more than the modelled {predicted / 1e3:.1f} kN "
-                        f"(limit {limit / 1e3:.1f} kN = {why})"
+                        f"(limit {limit / 1e3:.1f} kN = {why}) for {t - since:.1f} s"
                     ),
                     clear_msg=lambda: (
                         f"load pins agree again: {deviation / 1e3:.1f} kN from the modelled "

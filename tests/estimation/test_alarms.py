@@ -16,6 +16,7 @@ import pytest
 
 from hoist_estimator.estimation.alarms import (
     DAF_CLEAR_MARGIN,
+    DISAGREE_RAISE_DELAY_S,
     AlarmManager,
     CraneAlarmLimits,
     crane_alarm_limits,
@@ -193,16 +194,29 @@ def test_slack_wire_clears_after_latch(mgr):
 # ------------------------------------------------------------------------------------------
 
 
-def test_sensor_disagree_beyond_model_raises_warn(mgr):
+def test_sensor_disagree_beyond_model_raises_warn_once_it_persists(mgr):
     share = (STATIC_N + BLOCK_N) * PIN_PER_HOOK  # per-pin static force, ~812 kN
     # ~40.6 kN, above the 14.1 kN noise floor, and half the modelled difference (its own
     # uncertainty: the split comes from the friction between the pins)
     limit = 0.05 * share + 0.5 * 5e3
-    (ev,) = mgr.update(1.0, "ps", pin_difference_N=60e3, predicted_pin_difference_N=5e3,
-                       static_load_N=STATIC_N)
+    kw = dict(pin_difference_N=60e3, predicted_pin_difference_N=5e3, static_load_N=STATIC_N)
+    # beyond the limit at every evaluation: raised after DISAGREE_RAISE_DELAY_S, not before
+    assert drive(mgr, times(1.0, 1.0 + DISAGREE_RAISE_DELAY_S - DT), **kw) == []
+    (ev,) = mgr.update(1.0 + DISAGREE_RAISE_DELAY_S, "ps", **kw)
     assert (ev.code, ev.level) == ("SENSOR_DISAGREE", Level.WARN)
     assert ev.value == pytest.approx(55e3) and ev.limit == pytest.approx(limit)
     assert "55.0 kN" in ev.message and f"{limit / 1e3:.1f} kN" in ev.message
+    assert f"for {DISAGREE_RAISE_DELAY_S:.1f} s" in ev.message
+
+
+def test_sensor_disagree_not_raised_by_a_swing_shorter_than_the_delay(mgr):
+    # the sheaves between the pins slipping at once: the difference swings from -15 kN to
+    # +60 kN and back within 0.6 s, with both pins sound (the limit is ~41 kN)
+    swing = {0.0: -15e3, 0.1: -15e3, 0.2: 20e3, 0.3: 60e3, 0.4: 60e3, 0.5: 60e3, 0.6: 20e3}
+    diff = lambda t: swing.get(round(t % 10.0, 1), 2e3)  # noqa: E731
+    ev = drive(mgr, times(0.0, 60.0), pin_difference_N=diff, predicted_pin_difference_N=1e3,
+               static_load_N=STATIC_N)
+    assert only(ev, "SENSOR_DISAGREE") == []
 
 
 def test_sensor_disagree_not_raised_when_the_model_explains_it(mgr):
@@ -219,8 +233,8 @@ def test_sensor_disagree_limit_grows_with_the_modelled_difference(mgr):
     limit = 0.05 * share + 0.5 * 30e3
     assert drive(mgr, times(0.0, 5.0), pin_difference_N=-12e3, predicted_pin_difference_N=30e3,
                  static_load_N=STATIC_N) == []
-    (ev,) = mgr.update(5.1, "ps", pin_difference_N=-30e3, predicted_pin_difference_N=30e3,
-                       static_load_N=STATIC_N)
+    (ev,) = drive(mgr, times(5.1, 5.1 + DISAGREE_RAISE_DELAY_S), pin_difference_N=-30e3,
+                  predicted_pin_difference_N=30e3, static_load_N=STATIC_N)
     assert ev.code == "SENSOR_DISAGREE" and ev.limit == pytest.approx(limit)
     assert "50 % of the modelled 30.0 kN" in ev.message
 
@@ -229,8 +243,8 @@ def test_sensor_disagree_unloaded_crane_uses_noise_floor(mgr):
     # static load ~0: 5 % of nothing would alarm on noise; the 14.1 kN floor holds
     assert drive(mgr, times(0.0, 5.0), pin_difference_N=8e3, predicted_pin_difference_N=0.0,
                  static_load_N=0.0) == []
-    (ev,) = mgr.update(5.1, "ps", pin_difference_N=20e3, predicted_pin_difference_N=0.0,
-                       static_load_N=0.0)
+    (ev,) = drive(mgr, times(5.1, 5.1 + DISAGREE_RAISE_DELAY_S), pin_difference_N=20e3,
+                  predicted_pin_difference_N=0.0, static_load_N=0.0)
     assert ev.limit == pytest.approx(5 * math.sqrt(2) * 2000.0)
 
 
@@ -399,6 +413,10 @@ SETTLED = {
 }
 
 
+#: how long a code's condition must hold before it is raised [s]
+RAISE_DELAY = {"MODEL_DIVERGENCE": 10.0, "SENSOR_DISAGREE": DISAGREE_RAISE_DELAY_S}
+
+
 @pytest.mark.parametrize("code", sorted(FLICKER))
 def test_flicker_at_10hz_for_60s_gives_one_raise_then_one_clear(mgr, code):
     events = []
@@ -407,8 +425,8 @@ def test_flicker_at_10hz_for_60s_gives_one_raise_then_one_clear(mgr, code):
     # alternate every sample for 30 s, then a random flicker (fixed seed)
     ups = [i % 2 == 0 for i in range(300)] + list(rng.random(len(ts) - 300) < 0.5)
     for t, up in zip(ts, ups):
-        if code == "MODEL_DIVERGENCE" and t <= 10.0:
-            up = True  # needs 10 s over to raise at all
+        if t <= RAISE_DELAY.get(code, 0.0) + 1e-9:
+            up = True  # needs that long over to raise at all
         up = True if t >= 60.0 - 1e-9 else up  # the condition ends after the 60 s sample
         events += mgr.update(float(t), "ps", **FLICKER[code](up))
     mine = only(events, code)
