@@ -34,7 +34,10 @@ the default config's load), as the node does after its first lift on a vessel.
 crane's own friction, both factors (``truth``) or its mu_kin with mu_stat at the config's
 ratio to it (``truth_mu_kin``: what an estimator that knew mu_kin exactly and nothing of
 mu_stat could do), and it learns from there as from the config. They bound what learning
-mu_kin alone, or both factors, can reach on the same bags.
+mu_kin alone, or both factors, can reach on the same bags. ``--prior truth_fixed`` has both
+factors, known exactly and held (a 1-sigma of 1e-4 in ln k, no drift, no widening): each
+operation is judged as the learner judges it, but k stays the truth's; what a learner that had
+converged on the crane's two factors could do.
 
 Writes ``benchmarks/results/friction_learning.json`` and ``.md``.
 """
@@ -125,6 +128,8 @@ def _wave_band_ratio(est: dict, rec, late: np.ndarray, phases: dict) -> tuple[fl
 
 
 def run_case(case: dict) -> dict:
+    from hoist_estimator.estimation.estimator import EstimatorSettings
+    from hoist_estimator.estimation.friction_learning import FrictionLearningSettings
     from hoist_estimator.estimation.replay import replay, static_errors_after_operations
     from hoist_estimator.io.config import load_config
     from hoist_estimator.models import friction_parameters
@@ -150,13 +155,21 @@ def run_case(case: dict) -> dict:
     rec, run = simulate_lift(truth_cfg, sc)
     t1 = time.perf_counter()
     est_cfg = cfg
-    if case.get("prior") in ("truth", "truth_mu_kin"):
+    settings = EstimatorSettings()
+    if case.get("prior") in ("truth", "truth_mu_kin", "truth_fixed"):
         # an oracle: the estimator's config has the crane's friction (both factors, or
         # mu_kin with mu_stat at the config's ratio to it)
-        est_ms = ms if case["prior"] == "truth" else max(f.mu_stat * case["k_kin"], mk)
+        est_ms = (max(f.mu_stat * case["k_kin"], mk) if case["prior"] == "truth_mu_kin"
+                  else ms)
         est_cfg = dataclasses.replace(cfg, effects=dataclasses.replace(
             cfg.effects, sheave_friction=dataclasses.replace(f, mu_kin=mk, mu_stat=est_ms)))
-    res = replay(est_cfg, rec.without_truth(), learned=learned)
+    if case.get("prior") == "truth_fixed":
+        # the crane's friction, known exactly and held: each operation is still judged
+        # (friction the model does not reproduce, or a load change) as the learner judges
+        # it, but k does not move from the truth
+        settings = dataclasses.replace(settings, friction=FrictionLearningSettings(
+            prior_log_sigma=1e-4, drift_log_sigma=0.0, widen_on_gate=False))
+    res = replay(est_cfg, rec.without_truth(), learned=learned, settings=settings)
     t2 = time.perf_counter()
     out = dict(case, mu_kin_truth=mk, mu_stat_truth=ms, replay_s=t2 - t1, simulate_s=t1 - t0,
                prior_mu_kin_error=prior, cranes={})
@@ -269,12 +282,14 @@ def main(argv=None) -> int:
     ap.add_argument("--name", default="friction_learning")
     ap.add_argument("--scenarios", default="crane_ops",
                     help="comma-separated scenarios, one drawn per case (crane_ops, full_lift)")
-    ap.add_argument("--prior", choices=("config", "previous", "truth", "truth_mu_kin"),
+    ap.add_argument("--prior", choices=("config", "previous", "truth", "truth_mu_kin",
+                                        "truth_fixed"),
                     default="config",
                     help="start from the config's friction (default), from the parameters "
                          "learned on an earlier bag of the same cranes, or (oracles) from a "
                          "config with the crane's own friction: both factors (truth) or its "
-                         "mu_kin with mu_stat at the config's ratio (truth_mu_kin)")
+                         "mu_kin with mu_stat at the config's ratio (truth_mu_kin), or both "
+                         "factors known exactly and held (truth_fixed)")
     a = ap.parse_args(argv)
     scen = tuple(x.strip() for x in a.scenarios.split(",") if x.strip())
     cases = [dict(draw(a.first_seed + i, scen), prior=a.prior) for i in range(a.cases)]
