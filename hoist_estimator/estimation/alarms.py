@@ -379,7 +379,7 @@ class AlarmManager:
                 since = latch.true_since if (over and latch.true_since is not None) else t
                 self._evaluate(
                     events, state, crane, "SENSOR_DISAGREE", t, Level.WARN,
-                    raise_now=deviation > limit, hold_now=deviation > limit, value=deviation,
+                    raise_now=over, hold_now=over, value=deviation,
                     limit=limit, clear_limit=limit, raise_delay=DISAGREE_RAISE_DELAY_S,
                     raise_msg=lambda: (
                         f"load pins differ by {measured / 1e3:.1f} kN, {deviation / 1e3:.1f} kN "
