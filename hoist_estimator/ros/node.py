@@ -289,6 +289,8 @@ class HookLoadEstimatorNode:
                 message_class(a.msgtype), a.topic, lambda m, a=a: self._on_adapted(m, a),
                 qos_in))
         self._adapter_warned: set[str] = set()
+        #: kinds of input received so far (the first of each is logged: which topics are live)
+        self._kinds_seen: set[str] = set()
         self._diag_pub = node.create_publisher(DiagnosticArray, "/diagnostics", diagnostics_qos())
         self._timer = node.create_timer(diagnostics_period_s, self._on_timer)
         self.state_file = state_file
@@ -374,8 +376,10 @@ class HookLoadEstimatorNode:
         return None if ns == 0 else (ns - self.epoch.ns) / 1e9
 
     def _push(self, sample) -> None:
-        if self._last_input_s is None:
-            self.log.info(f"first input {type(sample).__name__} at {sample.t_s:.3f} s")
+        kind = type(sample).__name__
+        if kind not in self._kinds_seen:
+            self._kinds_seen.add(kind)
+            self.log.info(f"first input {kind} at {sample.t_s:.3f} s")
         self.received += 1
         validator = self.est.validator
         accepted = validator.accepted_total
@@ -434,6 +438,9 @@ class HookLoadEstimatorNode:
             m.model_residual = _f(e.model_residual_N)
             m.status = int(e.status)
             self._est_pub[e.crane].publish(m)
+            if not self.published:
+                self.log.info(f"first estimate published, {e.crane} at {e.t_s:.3f} s "
+                              f"(status {int(e.status)})")
             self.published += 1
         for a in out.alarms:
             pub = self._alarm_pub.get(a.crane)

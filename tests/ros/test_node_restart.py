@@ -4,7 +4,10 @@ The node runs in its own process with a state file, the bag player in another, a
 third (real DDS, own ROS domain, localhost discovery). The crane's friction is 1.4 times the
 config's, and the node is killed (SIGKILL: no shutdown handler runs) after two operations, with
 the sheaves stuck after a hoist whose attribution is still pending. A new node started with
-the same state file must publish estimates within 2 s of its first input, the first of them
+the same state file must publish estimates within 2 s of having received every kind of input
+(the MRU, the crane state, the pins: DDS discovers the running player's writers one by one,
+0.1-3 s apart on a loaded machine; both times from the node's own log, since the recorder
+receives the new node's estimates only once it has discovered its writer), the first of them
 flagged re-initialising and within 0.5 % of the true static load, and raise no DAF_EXCEEDED.
 (Without the state file the first estimate carries the stuck sheaves' step:
 ``tests/estimation/test_restart.py``.)
@@ -60,6 +63,9 @@ class _Node:
         self.lines: list[tuple[float, str]] = []
         self.ready_wall = None
         self.first_input_wall = None
+        #: wall time of the first input of each kind (the node logs "first input <kind>")
+        self.first_input_walls: dict[str, float] = {}
+        self.first_estimate_wall = None
         self._t = threading.Thread(target=self._read, daemon=True)
         self._t.start()
 
@@ -68,8 +74,14 @@ class _Node:
             self.lines.append((time.time(), line))
             if "hook_load_estimator: cranes" in line and self.ready_wall is None:
                 self.ready_wall = time.time()
-            if "first input" in line and self.first_input_wall is None:
-                self.first_input_wall = time.time()
+            if "first input" in line:
+                now = time.time()
+                if self.first_input_wall is None:
+                    self.first_input_wall = now
+                kind = line.split("first input", 1)[1].split()[0]
+                self.first_input_walls.setdefault(kind, now)
+            if "first estimate published" in line and self.first_estimate_wall is None:
+                self.first_estimate_wall = time.time()
 
     def wait_ready(self, timeout=120.0):
         end = time.time() + timeout
@@ -136,14 +148,20 @@ def test_kill_9_and_restart_resume_from_the_state_file(bag, scripts_env, tmp_pat
     truth = rec.truth_of("ps")
     true0 = float(np.interp(first["t"] - t0, truth.t_s, truth.static_load_N))
     err0 = first["static"] / true0 - 1.0
-    # from the first input the new node receives (DDS discovery of the running player takes
-    # its own 0.1-3 s after the node is ready)
-    assert node2.first_input_wall is not None, node2.log()[-2000:]
-    resume_s = first["wall"] - node2.first_input_wall
+    # from the moment the new node has every kind of input to its first estimate, both as the
+    # node logs them (DDS discovery of the running player's writers takes its own 0.1-3 s
+    # after the node is ready, one writer at a time, and the recorder's of the new node's
+    # writer as long)
+    kinds = {"MruSample", "CraneStateSample", "PinSample"}
+    assert kinds <= set(node2.first_input_walls), node2.log()[-2000:]
+    assert node2.first_estimate_wall is not None, node2.log()[-2000:]
+    all_in_wall = max(node2.first_input_walls[k] for k in kinds)
+    resume_s = node2.first_estimate_wall - all_in_wall
     print(f"restart: node down {node2.ready_wall - killed_wall:.1f} s (process start and model "
           f"load), first input {node2.first_input_wall - node2.ready_wall:.2f} s after it was "
-          f"ready, first estimate {resume_s:.2f} s after that, static error {100 * err0:+.3f} %, "
-          f"status {first['status']}")
+          f"ready, every kind {all_in_wall - node2.first_input_wall:.2f} s after that, first "
+          f"estimate {resume_s:.2f} s after that ({first['wall'] - all_in_wall:.2f} s at the "
+          f"recorder), static error {100 * err0:+.3f} %, status {first['status']}")
     assert resume_s < 2.0
     assert abs(err0) < 0.005
     assert first["status"] == 2                         # STATUS_REINITIALIZING
