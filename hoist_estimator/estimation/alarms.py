@@ -179,6 +179,11 @@ class _Latch:
             return "clear"
         return None
 
+    def true_since_or(self, t: float, raise_now: bool) -> float:
+        """Start of the current run with the raise condition true, ``t`` if this evaluation
+        starts one (for messages saying how long it has held) [s]."""
+        return self.true_since if (raise_now and self.true_since is not None) else t
+
     def quiet(self, raise_now: bool) -> bool:
         """Neither raised nor to be raised: restart the raise timer (all :meth:`step`
         would do) and return True, so the caller need not evaluate the code in full (nor
@@ -365,7 +370,9 @@ class AlarmManager:
             by_share = cfg.sensor_disagree_fraction * share
             model_part = PREDICTED_DIFFERENCE_SHARE * abs(predicted)
             limit = max(by_share, lim.pin_difference_floor_N) + model_part
-            if not latches["SENSOR_DISAGREE"].quiet(deviation > limit):
+            latch = latches["SENSOR_DISAGREE"]
+            over = deviation > limit
+            if not latch.quiet(over):
                 if by_share >= lim.pin_difference_floor_N:
                     why = (f"{100 * cfg.sensor_disagree_fraction:g} % of the per-pin static "
                            f"force {share / 1e3:.1f} kN")
@@ -374,9 +381,7 @@ class AlarmManager:
                 if model_part > 0.0:
                     why += (f" + {100 * PREDICTED_DIFFERENCE_SHARE:g} % of the modelled "
                             f"{abs(predicted) / 1e3:.1f} kN")
-                latch = latches["SENSOR_DISAGREE"]
-                over = deviation > limit
-                since = latch.true_since if (over and latch.true_since is not None) else t
+                since = latch.true_since_or(t, over)
                 self._evaluate(
                     events, state, crane, "SENSOR_DISAGREE", t, Level.WARN,
                     raise_now=over, hold_now=over, value=deviation,
@@ -398,7 +403,7 @@ class AlarmManager:
             over = abs(residual) > limit
             if not latch.quiet(over):
                 clear_delay = max(cfg.latch_time_s, 0.5 * cfg.divergence_time_s)
-                since = latch.true_since if (over and latch.true_since is not None) else t
+                since = latch.true_since_or(t, over)
                 self._evaluate(
                     events, state, crane, "MODEL_DIVERGENCE", t, Level.WARN,
                     raise_now=over, hold_now=over, value=abs(residual),

@@ -62,7 +62,6 @@ class _Node:
                                      stderr=subprocess.PIPE, text=True)
         self.lines: list[tuple[float, str]] = []
         self.ready_wall = None
-        self.first_input_wall = None
         #: wall time of the first input of each kind (the node logs "first input <kind>")
         self.first_input_walls: dict[str, float] = {}
         self.first_estimate_wall = None
@@ -75,11 +74,8 @@ class _Node:
             if "hook_load_estimator: cranes" in line and self.ready_wall is None:
                 self.ready_wall = time.time()
             if "first input" in line:
-                now = time.time()
-                if self.first_input_wall is None:
-                    self.first_input_wall = now
                 kind = line.split("first input", 1)[1].split()[0]
-                self.first_input_walls.setdefault(kind, now)
+                self.first_input_walls.setdefault(kind, time.time())
             if "first estimate published" in line and self.first_estimate_wall is None:
                 self.first_estimate_wall = time.time()
 
@@ -156,10 +152,11 @@ def test_kill_9_and_restart_resume_from_the_state_file(bag, scripts_env, tmp_pat
     assert kinds <= set(node2.first_input_walls), node2.log()[-2000:]
     assert node2.first_estimate_wall is not None, node2.log()[-2000:]
     all_in_wall = max(node2.first_input_walls[k] for k in kinds)
+    first_in_wall = min(node2.first_input_walls.values())
     resume_s = node2.first_estimate_wall - all_in_wall
     print(f"restart: node down {node2.ready_wall - killed_wall:.1f} s (process start and model "
-          f"load), first input {node2.first_input_wall - node2.ready_wall:.2f} s after it was "
-          f"ready, every kind {all_in_wall - node2.first_input_wall:.2f} s after that, first "
+          f"load), first input {first_in_wall - node2.ready_wall:.2f} s after it was "
+          f"ready, every kind {all_in_wall - first_in_wall:.2f} s after that, first "
           f"estimate {resume_s:.2f} s after that ({first['wall'] - all_in_wall:.2f} s at the "
           f"recorder), static error {100 * err0:+.3f} %, status {first['status']}")
     assert resume_s < 2.0
