@@ -26,6 +26,11 @@ that tells it the friction could reach); and the pins' wave-band fluctuation ove
     .venv/bin/python benchmarks/study_friction_learning.py --cases 12 --first-seed 6000 \
         --scenarios crane_ops,full_lift --prior previous --name friction_learning_prior
 
+``--barge-operations``: each full lift also lowers and hoists its hooks by 1 m while the
+load still rests on the barge (the hooks brought down to the rigging, the slack taken up):
+operations the estimator must not learn the friction from, as their light, swinging load
+leaves levels set by the sea and the static friction as much as by mu_kin.
+
 ``--prior previous``: the estimator starts each bag from the parameters it learned on an
 earlier bag of the same cranes (a 20 min ``crane_ops`` lift in the same sea, another seed,
 the default config's load), as the node does after its first lift on a vessel.
@@ -141,8 +146,11 @@ def run_case(case: dict) -> dict:
     ms = max(f.mu_stat * case["k_stat"], mk)
     truth_cfg = dataclasses.replace(cfg, load=dataclasses.replace(
         cfg.load, mass_t=case["load_t"] - cfg.load.rigging_mass_t))
-    sc = LiftScenario(case.get("scenario", "crane_ops"), case["duration_s"], SeaState(case["hs_m"], case["tp_s"]),
-                      seed=case["seed"], friction=friction_parameters(cfg, mu_kin=mk, mu_stat=ms))
+    scenario = case.get("scenario", "crane_ops")
+    sc = LiftScenario(scenario, case["duration_s"], SeaState(case["hs_m"], case["tp_s"]),
+                      seed=case["seed"], friction=friction_parameters(cfg, mu_kin=mk, mu_stat=ms),
+                      barge_operations=bool(case.get("barge_operations"))
+                      and scenario == "full_lift")
     t0 = time.perf_counter()
     learned, prior = None, {}
     if case.get("prior") == "previous":
@@ -290,9 +298,13 @@ def main(argv=None) -> int:
                          "config with the crane's own friction: both factors (truth) or its "
                          "mu_kin with mu_stat at the config's ratio (truth_mu_kin), or both "
                          "factors known exactly and held (truth_fixed)")
+    ap.add_argument("--barge-operations", action="store_true",
+                    help="full lifts lower and hoist the hooks on the barge before the lift-off "
+                         "(LiftScenario.barge_operations)")
     a = ap.parse_args(argv)
     scen = tuple(x.strip() for x in a.scenarios.split(",") if x.strip())
-    cases = [dict(draw(a.first_seed + i, scen), prior=a.prior) for i in range(a.cases)]
+    cases = [dict(draw(a.first_seed + i, scen), prior=a.prior,
+                  barge_operations=a.barge_operations) for i in range(a.cases)]
     results, seconds = run_cases(run_case, cases, a.jobs)
     write_study(a.name, "Friction learning study", results, summarise(results), a.first_seed,
                 seconds)

@@ -84,6 +84,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=600.0, metavar="S",
                    help="length of the recording [s] (default 600; full_lift needs >= 120)")
     p.add_argument("--seed", type=int, default=0, help="seed of waves and noise (default 0)")
+    p.add_argument("--barge-operations", action="store_true",
+                   help="full_lift: lower and hoist the hooks by 1 m per winch while the load "
+                        "still rests on the barge (as when the hooks are brought down to the "
+                        "rigging and the slack taken up before the lift-off)")
     p.add_argument("--effects", default=None, metavar="LIST",
                    help="effects in the truth, comma-separated ('' = none; default: config)")
     p.add_argument("--out", required=True, metavar="BAG",
@@ -133,7 +137,8 @@ def run(args: argparse.Namespace) -> int:
     cranes = parse_cranes(cfg, args.cranes)
     sea = SeaState(args.hs, args.tp, args.gamma, math.radians(args.heading))
     scenario = LiftScenario(name=args.scenario, duration_s=args.duration, sea=sea,
-                            cranes=cranes, seed=args.seed)
+                            cranes=cranes, seed=args.seed,
+                            barge_operations=args.barge_operations)
     tty = sys.stderr.isatty()
 
     def progress(stage: str):

@@ -130,6 +130,17 @@ class CoupledPlant:
         on a barge or quay, or :meth:`carry`); the load's changes go through it."""
         return self._lift is not None and (self._support != 0.0 or self._support_target != 0.0)
 
+    @property
+    def resting(self) -> bool:
+        """The model's load rests on its support: the support carries more than half of the
+        load's weight (a load on a barge or quay before its lift-off or after its set-down;
+        the small support force by which the model follows a free-hanging load's estimate
+        is not this)."""
+        if self._lift is None:
+            return False
+        w = self._lift.lift.geometry.load_mass_kg * self.cfg.gravity_m_per_s2
+        return self._support_target > 0.5 * w
+
     def set_friction(self, crane: str, mu_kin: float, mu_stat: float) -> None:
         """The crane's sheaves run with these friction factors [-] from now on, also after a
         :meth:`reset` (which rebuilds the model from the config)."""

@@ -252,6 +252,7 @@ class _Crane:
     judge: object = None            # the attribution's verdict on an operation under way
     carry_static_N: float = float("nan")  # the static load the model carries [N]
     start_level_var: float = 0.0    # relative variance of a level read off neutral at start [-]
+    start_unknown: bool = False     # no operation judged yet since a start with nothing saved
 
 
 class Estimator:
@@ -347,11 +348,33 @@ class Estimator:
 
         def rule(change: float, model_level: float, crane_level: float,
                  level_var: float = 0.0) -> tuple[bool, float, float]:
+            if getattr(self.plant, "resting", False):
+                d = learner.decide_supported(change, model_level, crane_level)
+                if d is not None:
+                    # nothing learned: the crane's sheaves may stand anywhere within the
+                    # model's new step, as at a start off neutral
+                    if c.start_unknown:
+                        c.start_level_var = self._off_neutral_var(c, model_level)
+                    return d.friction, d.level_factor, d.level_var
+            # the first operation judged: how the crane's sheaves stand is known from it
+            c.start_level_var, c.start_unknown = 0.0, False
             d = learner.decide(change, model_level, crane_level, c.model_scale,
                                level_var if learner.settings.learn_level else 0.0)
             return d.friction, d.level_factor, d.level_var
 
         return rule
+
+    @staticmethod
+    def _off_neutral_var(c: _Crane, model_level: float) -> float:
+        """Relative variance [-] of a level read through a model whose sheaves stand off
+        neutral at ``model_level`` (its c) with nothing learned of how the crane's stand:
+        the crane's c anywhere within the model's step at a friction 2 sigma above the
+        learner's (uniform), plus the friction share of the level (0 near neutral)."""
+        fs = c.friction.settings
+        if abs(model_level - 1.0) < fs.min_model_level:
+            return 0.0
+        wide = abs(model_level - 1.0) * math.exp(2.0 * fs.sensitivity * c.friction.log_sigma)
+        return wide ** 2 / 3.0 + c.friction.level_sigma(model_level) ** 2
 
     def _provisional_rule(self, c: _Crane):
         """The verdict of :meth:`_attribution_rule`'s rule on an operation still under way,
@@ -479,7 +502,8 @@ class Estimator:
             c.filter.rule = self._attribution_rule(c)
             c.judge = self._provisional_rule(c)
             c.start_level_var = 0.0
-            if saved is None and c.filter.rule is not None:
+            c.start_unknown = saved is None and c.filter.rule is not None
+            if c.start_unknown:
                 # a model started off neutral (a load resting on its support, the winches
                 # having paid out) reads the pins through its own guess of the sheaves'
                 # state and the config's friction: until an operation is attributed, the
@@ -488,13 +512,9 @@ class Estimator:
                 model = self.plant.output(c.name)
                 f_model = model.fall_force_N / c.falls
                 n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
-                fs = c.friction.settings
                 if f_model > 0 and n_pins:
                     c0 = float(np.mean(model.pin_wire_force_N[:n_pins])) / f_model
-                    if abs(c0 - 1.0) >= fs.min_model_level:
-                        wide = abs(c0 - 1.0) * math.exp(
-                            2.0 * fs.sensitivity * c.friction.log_sigma)
-                        c.start_level_var = wide ** 2 / 3.0 + c.friction.level_sigma(c0) ** 2
+                    c.start_level_var = self._off_neutral_var(c, c0)
             if saved is not None:
                 # the crane's sheaves are where they were; the re-settled model's are neutral:
                 # the pin factors carry the crane's correction ratio over the model's new one
@@ -732,7 +752,7 @@ class Estimator:
         # 2. static level and hook load
         f_static = filt.published_level(t, c.judge)
         p_static = filt.f_var
-        if c.start_level_var > 0.0 and not filt.attributed:
+        if c.start_level_var > 0.0:
             p_static += c.start_level_var * f_static ** 2
         # and where the model has not explained the crane's operations since
         p_static += c.friction.unexplained_var * f_static ** 2

@@ -117,6 +117,12 @@ class FrictionLearningSettings:
     min_model_level : float
         Operations that leave the model's ``|c_m - 1|`` smaller teach nothing about k; they
         are only tested [-].
+    supported_step_limit : float
+        While the load rests on its support, an operation's change of the static level
+        below this is friction, not learned from (:meth:`FrictionLearner.decide_supported`;
+        the hooks' block and rigging swing by tens of percent in waves, and their level
+        after an operation depends on the static friction as much as on mu_kin); beyond it
+        the load itself changed (a lift-off multiplies the level ten times) [-].
     scale_bounds : (float, float)
         Friction scales a crane can have [-]: a level that needs k outside is not learned.
     mismatch_steps : float
@@ -191,6 +197,7 @@ class FrictionLearningSettings:
     level_sigma_rel: float = 0.05
     gate_sigma: float = 3.5
     min_model_level: float = 0.01
+    supported_step_limit: float = 0.5
     scale_bounds: tuple[float, float] = (0.2, 5.0)
     mismatch_steps: float = 1.0
     drift_log_sigma: float = 0.01
@@ -562,6 +569,22 @@ class FrictionLearner:
                    if abs(dev_m) >= s.min_model_level else 0.0)
         return self._unexplained(within_step, f"{what}: {z:.1f} sigma from what is known",
                                  inflate)
+
+    def decide_supported(self, change: float, model_level: float,
+                         crane_level: float) -> FrictionDecision | None:
+        """Take an operation that ran while the load rested on its support (a barge, a
+        quay): the hooks carry block and rigging, a light load that the waves swing by tens of
+        percent, so its level after an operation is set by the static friction and the sea
+        as much as by mu_kin, and eq. (1) does not hold. A change below
+        ``settings.supported_step_limit`` is the friction's, not learned from (None above it:
+        the load itself, for :meth:`decide` to judge)."""
+        if not abs(change) < self.settings.supported_step_limit:
+            return None
+        d = FrictionDecision(True, change, model_level, crane_level, False, self.scale,
+                             self.scale, f"the load rests on its support (change "
+                             f"{100 * change:+.2f} %): friction, not learned")
+        self.decisions.append(d)
+        return d
 
     def is_friction(self, change: float, model_level: float, crane_level: float,
                     model_scale: float = 1.0, level_var: float = 0.0) -> bool:

@@ -349,6 +349,15 @@ class CraneLoadFilter:
             if math.isfinite(level_var):
                 self.P[0, 0] = level_var * self.x[0] ** 2
         else:
+            # the sheaves slipped through the operation, the crane's as the model's: their
+            # common mismatch before it (what the pin factors held in common) is gone, so the
+            # level is read through the model's friction state, not through it (a lift-off
+            # after hoists and lowers of the hooks' light load on the barge, whose levels
+            # leave the factors tens of percent off); the pins' differences stay
+            m = _mean_b(self.x)
+            if m > 0.0:
+                self.x[1:] /= m
+                self.x[0] *= m
             # the level after a load change is the one the pins showed while the sheaves
             # slipped: as uncertain as the crane's friction state against the model's
             rel = max(self.s.load_change_sigma_rel ** 2,

@@ -141,6 +141,12 @@ class LiftScenario:
         Hoist wires as the linear k_eq springs (thesis 6.4) instead of the reevings.
     record_rate_hz : float
         Rate of the model outputs the sensors sample from [Hz] (a divisor of 1 / dt).
+    barge_operations : bool
+        ``full_lift`` only: the winches lower and then hoist the hooks by
+        ``operation_payout_m`` while the load still rests on the barge (5 s into the first
+        free-floating phase and halfway through it), as a crane does when its hooks are
+        brought down to the rigging and the slack taken up before a lift-off. The hooks then
+        carry block and rigging only.
     t0_ns : int
         Epoch of t = 0 for the bag stamps.
     """
@@ -157,6 +163,7 @@ class LiftScenario:
     friction: FrictionParameters | None = None
     spring_element: bool = False
     record_rate_hz: float = 50.0
+    barge_operations: bool = False
     t0_ns: int = 1_700_000_000_000_000_000
 
     def __post_init__(self) -> None:
@@ -174,6 +181,16 @@ class LiftScenario:
                 > self.operation_payout_m):
             raise InputError("operations need payout > 0, speed > 0 and an interval longer "
                              "than one operation")
+        if self.barge_operations:
+            if self.name != "full_lift":
+                raise InputError(f"barge operations are part of full_lift, not {self.name}")
+            ops = barge_operations(self)
+            if ops[-1].t_end_s >= full_lift_phases(self.duration_s).transfer_start_s:
+                raise InputError(
+                    f"full_lift: the barge operations ({abs(self.operation_payout_m):g} m at "
+                    f"{self.operation_speed_m_s:g} m/s) do not fit before the lift-off at "
+                    f"{full_lift_phases(self.duration_s).transfer_start_s:g} s; use a longer "
+                    "duration or a shorter payout")
         if not self.record_rate_hz > 0:
             raise InputError(f"record rate must be > 0 Hz, got {self.record_rate_hz}")
 
@@ -303,6 +320,16 @@ def _step_rate(t: np.ndarray, t_a: float, t_b: float) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
+def barge_operations(sc: LiftScenario) -> list[WinchOperation]:
+    """The lower and the hoist of the hooks on the barge before a ``full_lift``'s lift-off
+    (``LiftScenario.barge_operations``): at 5 s and halfway through the first free-floating
+    phase, ``operation_payout_m`` per winch each."""
+    half = 0.5 * full_lift_phases(sc.duration_s).transfer_start_s
+    return [WinchOperation(5.0, sc.operation_payout_m, sc.operation_speed_m_s),
+            WinchOperation(max(half, 5.0 + sc.operation_payout_m / sc.operation_speed_m_s
+                               + 10.0), -sc.operation_payout_m, sc.operation_speed_m_s)]
+
+
 def _operations(sc: LiftScenario, t_first: float, t_last: float) -> list[WinchOperation]:
     if t_last <= t_first:
         return []
@@ -358,6 +385,8 @@ def simulate_lift(cfg: Config, scenario: LiftScenario,
         phases = full_lift_phases(sc.duration_s)
         gap = 0.1 * (phases.set_down_start_s - phases.transfer_end_s)
         ops = _operations(sc, phases.transfer_end_s + gap, phases.set_down_start_s - gap)
+        if sc.barge_operations:
+            ops = barge_operations(sc) + ops
         p0 = cl.transfer_payout_m()
         lift_frac = _smooth_step(t, phases.transfer_start_s, phases.transfer_end_s) \
             - _smooth_step(t, phases.set_down_start_s, phases.set_down_end_s)

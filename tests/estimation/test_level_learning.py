@@ -180,19 +180,70 @@ def test_a_free_hanging_load_lighter_than_planned_is_modelled_as_measured():
         rel=1e-6)
 
 
-@pytest.fixture(scope="module")
-def full_lift():
+def test_a_load_change_reads_the_level_through_the_models_friction_state():
+    """Pin factors 20 % and 10 % high (the common mismatch light hooks on a barge leave) and
+    an operation whose change is a load change (a lift-off): the factors' common part goes
+    into the level, their difference stays, and every pin's static wire force c b f is kept."""
+    f0 = 1.0e5
+    filt = CraneLoadFilter(f0, 0.001 * f0, 2, LevelFilterSettings())
+    filt.set_pin_factors([1.2, 1.1])
+    filt.rule = lambda change, model_level, crane_level, level_var=0.0: (False, 1.0,
+                                                                         float("nan"))
+    settle = LevelFilterSettings().settle_s
+    for k in range(int((32.0 + settle) / 0.1)):
+        t = 0.1 * k
+        op = 10.0 <= t < 30.0
+        scale = 1.0 + 9.0 * min(max(t - 10.0, 0.0) / 20.0, 1.0)       # the load taken
+        filt.predict(t, op, 1.0)
+        for sid, b in ((1, 1.2), (2, 1.1)):
+            filt.update(t, sid, 1.0, b * f0 * scale, 250.0 ** 2, op)
+    assert filt.attributions and not filt.attributions[-1][2]       # a load change
+    assert filt.b(1) / filt.b(2) == pytest.approx(1.2 / 1.1, rel=1e-3)
+    assert 0.5 * (filt.b(1) + filt.b(2)) == pytest.approx(1.0, abs=1e-9)
+    assert filt.f == pytest.approx(1.15 * 10.0 * f0, rel=5e-3)
+
+
+def test_operations_while_the_load_rests_on_its_support_are_not_learned():
+    """A friction-sized change in an operation of the hooks on a barge is friction, not
+    learned (k and its sigma kept); a lift-off's change is left to the learner."""
+    fl = FrictionLearner.from_prior(MU_K, MU_S)
+    k0, s0 = fl.scale, fl.log_sigma
+    d = fl.decide_supported(0.16, 1.04, 1.2)
+    assert d is not None and d.friction and not d.learned
+    assert (fl.scale, fl.log_sigma, fl.operations) == (k0, s0, 0)
+    assert fl.decide_supported(9.0, 0.95, 10.0) is None
+
+
+@pytest.fixture(scope="module", params=[False, True], ids=["", "barge_operations"])
+def full_lift(request):
     """A full lift in waves: the load 3 % heavier than planned, friction 1.4 x the config's
-    (mu_stat 1.2 x), lift-off under a long hoist, free hanging with operations, set-down."""
+    (mu_stat 1.2 x), lift-off under a long hoist, free hanging with operations, set-down;
+    and the same with the hooks lowered and hoisted on the barge before the lift-off."""
     f = CFG.effects.sheave_friction
     truth = dataclasses.replace(CFG, load=dataclasses.replace(
         CFG.load, mass_t=1.03 * (CFG.load.mass_t + CFG.load.rigging_mass_t)
         - CFG.load.rigging_mass_t))
     sc = LiftScenario("full_lift", 900.0, SeaState(1.5, 9.0), seed=21,
                       friction=friction_parameters(CFG, mu_kin=1.4 * f.mu_kin,
-                                                   mu_stat=1.2 * f.mu_stat))
+                                                   mu_stat=1.2 * f.mu_stat),
+                      barge_operations=request.param)
     rec, _ = simulate_lift(truth, sc)
     return rec, replay(CFG, rec.without_truth())
+
+
+def test_full_lift_operations_on_the_barge_teach_no_friction(full_lift):
+    """The hooks' lower and hoist on the barge (block and rigging, swung by the waves) leave
+    the learner where it was; the lift-off is a load change, learned from the operations
+    after it to within 10 % of the crane's mu_kin."""
+    rec, res = full_lift
+    n_barge = 2 if len(rec.meta["operations"]) and rec.meta["operations"][0][0] < 10.0 else 0
+    for c in ("ps", "sb"):
+        fl = res.estimator.friction(c)
+        for d in fl.decisions[:n_barge]:
+            assert d.friction and not d.learned and "support" in d.reason, d.reason
+            assert d.scale_after == 1.0
+        assert not fl.decisions[n_barge].friction                    # the lift-off
+        assert fl.scale == pytest.approx(1.4, rel=0.10)
 
 
 def test_full_lift_static_level_after_the_operations(full_lift):
