@@ -251,7 +251,10 @@ class _Crane:
     mode: int = 0
     judge: object = None            # the attribution's verdict on an operation under way
     carry_static_N: float = float("nan")  # the static load the model carries [N]
-    start_level_var: float = 0.0    # relative variance of a level read off neutral at start [-]
+    # relative variance of a level read off neutral at a start, while the sheaves stick and
+    # while they slip (Estimator._off_neutral_var) [-]
+    start_level_var: float = 0.0
+    start_level_var_slip: float = 0.0
     start_unknown: bool = False     # no operation judged yet since a start with nothing saved
 
 
@@ -354,10 +357,12 @@ class Estimator:
                     # nothing learned: the crane's sheaves may stand anywhere within the
                     # model's new step, as at a start off neutral
                     if c.start_unknown:
-                        c.start_level_var = self._off_neutral_var(c, model_level)
+                        c.start_level_var = self._off_neutral_var(c, model_level, True)
+                        c.start_level_var_slip = self._off_neutral_var(c, model_level, False)
                     return d.friction, d.level_factor, d.level_var
             # the first operation judged: how the crane's sheaves stand is known from it
-            c.start_level_var, c.start_unknown = 0.0, False
+            c.start_level_var = c.start_level_var_slip = 0.0
+            c.start_unknown = False
             d = learner.decide(change, model_level, crane_level, c.model_scale,
                                level_var if learner.settings.learn_level else 0.0)
             return d.friction, d.level_factor, d.level_var
@@ -365,16 +370,25 @@ class Estimator:
         return rule
 
     @staticmethod
-    def _off_neutral_var(c: _Crane, model_level: float) -> float:
+    def _off_neutral_var(c: _Crane, model_level: float, stuck: bool) -> float:
         """Relative variance [-] of a level read through a model whose sheaves stand off
         neutral at ``model_level`` (its c) with nothing learned of how the crane's stand:
-        the crane's c anywhere within the model's step at a friction 2 sigma above the
-        learner's (uniform), plus the friction share of the level (0 near neutral)."""
+        the crane's c anywhere on either side of neutral within the model's step at a
+        friction 2 sigma above the learner's, while the sheaves stick (``stuck``) times
+        ``start_state_stat_factor`` for a static friction that is not learned (uniform about
+        neutral; its variance about the model's c), plus the friction share of the level (0
+        near neutral). While an operation runs the sheaves slip at the kinetic friction
+        and the factor does not apply. A set-down's
+        payout and its unloading grade the fall tensions opposite ways, so with another
+        friction than the model's the crane's sheaves may stand on the other side (measured:
+        the crane's c 0.94 where the model's was 1.025, at 2 x mu_kin and 2.3 x mu_stat)."""
         fs = c.friction.settings
-        if abs(model_level - 1.0) < fs.min_model_level:
+        dev = model_level - 1.0
+        if abs(dev) < fs.min_model_level:
             return 0.0
-        wide = abs(model_level - 1.0) * math.exp(2.0 * fs.sensitivity * c.friction.log_sigma)
-        return wide ** 2 / 3.0 + c.friction.level_sigma(model_level) ** 2
+        wide = (abs(dev) * math.exp(2.0 * fs.sensitivity * c.friction.log_sigma)
+                * (fs.start_state_stat_factor if stuck else 1.0))
+        return dev ** 2 + wide ** 2 / 3.0 + c.friction.level_sigma(model_level) ** 2
 
     def _provisional_rule(self, c: _Crane):
         """The verdict of :meth:`_attribution_rule`'s rule on an operation still under way,
@@ -501,7 +515,7 @@ class Estimator:
             c.filter = CraneLoadFilter(f0, sigma * f0, c.n_sensors, self.settings.level)
             c.filter.rule = self._attribution_rule(c)
             c.judge = self._provisional_rule(c)
-            c.start_level_var = 0.0
+            c.start_level_var = c.start_level_var_slip = 0.0
             c.start_unknown = saved is None and c.filter.rule is not None
             if c.start_unknown:
                 # a model started off neutral (a load resting on its support, the winches
@@ -514,7 +528,8 @@ class Estimator:
                 n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
                 if f_model > 0 and n_pins:
                     c0 = float(np.mean(model.pin_wire_force_N[:n_pins])) / f_model
-                    c.start_level_var = self._off_neutral_var(c, c0)
+                    c.start_level_var = self._off_neutral_var(c, c0, True)
+                    c.start_level_var_slip = self._off_neutral_var(c, c0, False)
             if saved is not None:
                 # the crane's sheaves are where they were; the re-settled model's are neutral:
                 # the pin factors carry the crane's correction ratio over the model's new one
@@ -752,8 +767,9 @@ class Estimator:
         # 2. static level and hook load
         f_static = filt.published_level(t, c.judge)
         p_static = filt.f_var
-        if c.start_level_var > 0.0:
-            p_static += c.start_level_var * f_static ** 2
+        # (while an operation runs or awaits its attribution, the sheaves slip or slipped)
+        p_static += (c.start_level_var_slip if operating or filt.awaiting_attribution
+                     else c.start_level_var) * f_static ** 2
         # and where the model has not explained the crane's operations since
         p_static += c.friction.unexplained_var * f_static ** 2
         if f_static != filt.f:

@@ -123,6 +123,12 @@ class FrictionLearningSettings:
         the hooks' block and rigging swing by tens of percent in waves, and their level
         after an operation depends on the static friction as much as on mu_kin); beyond it
         the load itself changed (a lift-off multiplies the level ten times) [-].
+    start_state_stat_factor : float
+        At a start off neutral (a load resting on its support), how much further than the
+        model's step (at a friction 2 sigma above the learner's) the crane's stuck sheaves
+        may stand from neutral, on either side [-]: mu_stat is not learned, and the crane's
+        may be up to 2.5 x the model's (the range the studies draw), which lets its sheaves
+        hold a steeper grading of the fall tensions (``Estimator._off_neutral_var``).
     scale_bounds : (float, float)
         Friction scales a crane can have [-]: a level that needs k outside is not learned.
     mismatch_steps : float
@@ -198,6 +204,7 @@ class FrictionLearningSettings:
     gate_sigma: float = 3.5
     min_model_level: float = 0.01
     supported_step_limit: float = 0.5
+    start_state_stat_factor: float = 2.5
     scale_bounds: tuple[float, float] = (0.2, 5.0)
     mismatch_steps: float = 1.0
     drift_log_sigma: float = 0.01

@@ -214,6 +214,28 @@ def test_operations_while_the_load_rests_on_its_support_are_not_learned():
     assert fl.decide_supported(9.0, 0.95, 10.0) is None
 
 
+def test_a_start_on_the_barge_covers_sheaves_on_the_other_side_of_neutral():
+    """The load on the barge at 2 x the config's mu_kin and 2.3 x its mu_stat: the
+    set-down's unloading left the crane's sheaves on the other side of neutral from the
+    model's (the hooks' 75 t each read about 25 t light). Before the lift-off the hook load is
+    within 2 sigma in >= 95 % of the samples, with a sigma of at most half the hooks' load."""
+    f = CFG.effects.sheave_friction
+    sc = LiftScenario("full_lift", 600.0, SeaState(1.75, 9.5), seed=7,
+                      friction=friction_parameters(CFG, mu_kin=2.0 * f.mu_kin,
+                                                   mu_stat=2.3 * f.mu_stat))
+    rec, _ = simulate_lift(CFG, sc)
+    res = replay(CFG, rec.without_truth())
+    rigging = 0.5 * CFG.load.rigging_mass_t * 1e3 * G
+    for c in ("ps", "sb"):
+        est, tr = res.estimates[c], rec.truth_of(c)
+        before = est["t_s"] < rec.meta["phases_s"]["transfer"][0] - 5.0
+        h = np.interp(est["t_s"], tr.t_s, tr.hook_load_N)
+        err, sig = est["hook_load_N"][before] - h[before], est["hook_load_sigma_N"][before]
+        assert np.mean(err) < -0.2 * rigging                  # the other side of neutral
+        assert np.mean(np.abs(err) <= 2.0 * sig) >= 0.95
+        assert np.max(sig) <= 0.5 * rigging
+
+
 @pytest.fixture(scope="module", params=[False, True], ids=["", "barge_operations"])
 def full_lift(request):
     """A full lift in waves: the load 3 % heavier than planned, friction 1.4 x the config's
