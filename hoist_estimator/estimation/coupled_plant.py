@@ -189,7 +189,7 @@ class CoupledPlant:
                      basis[2] if quintic else basis[1], pay0, pay1, self._pay_ref,
                      self._support, self._support_target, path, pay_path, sup_path)
         self._accel_measured = measured
-        self._lift.run(path, pay_path, sup_path, record_every=n)
+        self._lift.run_inputs(path, pay_path, sup_path)
         self._support = self._support_target
         self._static = self._static0 + self._share * self._support
         self._sample = self._lift.sample()

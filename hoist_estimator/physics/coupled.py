@@ -603,6 +603,7 @@ class CoupledLift:
                     self._dl, self._dld, self._corr, self._f_work, it._work, self._f_free,
                     self._e_sup, self._contact, self._ct_rf, self._ct_rp)
         self._hk = (self._h0, self._hr_p, self._hr_f, self._hd_p, self._hd_f, self._hook)
+        self._no_record: tuple | None = None     # record scratch of run_inputs (never written)
         self._sp = (self._tension, self._z_ref, self._f_ref, self._fall, self._stiff, self._wire,
                     self._pin, self._nstuck, self._zbuf, self._wbuf, self._kg, self._cg,
                     self._sens_circ, self._inv_falls, self._cos_beta, self._circ_w)
@@ -905,6 +906,36 @@ class CoupledLift:
         return CoupledRun(t, self.crane_names, self.lift.linear.free_names, rec["hook"],
                           rec["hoist"], rec["dl"], rec["wire"], rec["pin"], rec["stuck"],
                           rec["x"], rec["contact"], rec["min"])
+
+    def run_inputs(self, prescribed: np.ndarray, payout_m: np.ndarray,
+                   support_N: np.ndarray) -> None:
+        """Integrate over a series as :meth:`run` does, without recording: the end state's
+        outputs are in :meth:`sample` (the live plant's tick, which needs no more).
+
+        The arrays are the caller's own, finite and C-contiguous by construction (not
+        checked): ``prescribed`` (nt, 9), ``payout_m`` (nt, n_cranes, n_winches),
+        ``support_N`` (nt,), row 0 the current state's inputs, nt >= 2.
+        """
+        nt = prescribed.shape[0]
+        if self._no_record is None:
+            n_c, n_s, n_f = self.n_cranes, self.n_sensors, self.lift.linear.n_free
+            self._no_record = (np.zeros((1, n_c)), np.zeros((1, n_c, 2)),
+                               np.zeros((1, n_c, 2)), np.zeros((1, n_c, n_s)),
+                               np.zeros((1, n_c, n_s)), np.zeros((1, n_c), np.int64),
+                               np.zeros((1, n_f)), np.zeros(1), np.zeros((1, n_c)))
+        self._integrator._presc[:] = prescribed[0]
+        self._payout[:] = payout_m[0]
+        rv0, rv1 = self._kernels()
+        # record_every = nt: no step's end is recorded
+        bad = _coupled_run(0, nt - 1, self.dt_s, prescribed, payout_m, support_N, nt,
+                           self._mb, self._hk, self._sp, rv0, rv1, self.n_cranes,
+                           self.spring_element, *self._no_record)
+        if bad >= 0:
+            self._fail(self._time + bad * self.dt_s)
+        self._time += (nt - 1) * self.dt_s
+        self._payout[:] = payout_m[-1]
+        self._support_N = float(support_N[-1])
+        self._integrator._presc[:] = prescribed[-1]
 
     def advance(self, duration_s: float, prescribed_end: object,
                 payout_end_m: object | None = None,

@@ -214,6 +214,29 @@ def test_tick_advance_equals_batch_run():
                                atol=1e-12)
 
 
+def test_run_inputs_ends_where_run_ends():
+    """The live plant's unrecorded run (:meth:`CoupledLift.run_inputs`, 0.1 s at a time)
+    ends in the state and outputs of :meth:`run` over the same inputs, bit for bit, with
+    the winches moving and the support changing."""
+    cfg = _cfg(["sheave_friction", "block_rotation"])
+    pr10, pay10, sup10 = _inputs(coupled_lift(cfg), 31)
+    n = 10
+    f = np.arange(0, n + 1) / n
+    paths = [(pr10[k] + (pr10[k + 1] - pr10[k]) * f[:, None],
+              pay10[k] + (pay10[k + 1] - pay10[k]) * f[:, None, None],
+              sup10[k] + (sup10[k + 1] - sup10[k]) * f) for k in range(pr10.shape[0] - 1)]
+    ran, lean = coupled_lift(cfg), coupled_lift(cfg)
+    for p, q, r in paths:
+        ran.run(p, q, r, record_every=n)
+        lean.run_inputs(np.ascontiguousarray(p), np.ascontiguousarray(q),
+                        np.ascontiguousarray(r))
+    a, b = ran.sample(), lean.sample()
+    assert b.t_s == a.t_s == pytest.approx(3.0)
+    for name in ("hook_load_N", "hoist_force_N", "hoist_elongation_m",
+                 "measuring_wire_force_N", "pin_force_N", "n_stuck", "free_displacement"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
 # --- bad input ---------------------------------------------------------------------------------
 
 
