@@ -255,7 +255,8 @@ class _Crane:
     # while they slip (Estimator._off_neutral_var) [-]
     start_level_var: float = 0.0
     start_level_var_slip: float = 0.0
-    start_unknown: bool = False     # no operation judged yet since a start with nothing saved
+    # no operation judged since a start with nothing saved, or since a set-down
+    start_unknown: bool = False
 
 
 class Estimator:
@@ -360,11 +361,18 @@ class Estimator:
                         c.start_level_var = self._off_neutral_var(c, model_level, True)
                         c.start_level_var_slip = self._off_neutral_var(c, model_level, False)
                     return d.friction, d.level_factor, d.level_var
-            # the first operation judged: how the crane's sheaves stand is known from it
+            # an operation judged (the load hanging, or lifted off): how the crane's sheaves
+            # stand is known from it
             c.start_level_var = c.start_level_var_slip = 0.0
             c.start_unknown = False
             d = learner.decide(change, model_level, crane_level, c.model_scale,
                                level_var if learner.settings.learn_level else 0.0)
+            if not d.friction and getattr(self.plant, "resting", False):
+                # a set-down: the load rests on its support again, and the crane's stuck
+                # sheaves stand where its unloading left them, as at a start on the barge
+                c.start_unknown = True
+                c.start_level_var = self._off_neutral_var(c, model_level, True)
+                c.start_level_var_slip = self._off_neutral_var(c, model_level, False)
             return d.friction, d.level_factor, d.level_var
 
         return rule
@@ -372,22 +380,26 @@ class Estimator:
     @staticmethod
     def _off_neutral_var(c: _Crane, model_level: float, stuck: bool) -> float:
         """Relative variance [-] of a level read through a model whose sheaves stand off
-        neutral at ``model_level`` (its c) with nothing learned of how the crane's stand:
-        the crane's c anywhere on either side of neutral within the model's step at a
-        friction 2 sigma above the learner's, while the sheaves stick (``stuck``) times
-        ``start_state_stat_factor`` for a static friction that is not learned (uniform about
-        neutral; its variance about the model's c), plus the friction share of the level (0
-        near neutral). While an operation runs the sheaves slip at the kinetic friction
-        and the factor does not apply. A set-down's
-        payout and its unloading grade the fall tensions opposite ways, so with another
-        friction than the model's the crane's sheaves may stand on the other side (measured:
-        the crane's c 0.94 where the model's was 1.025, at 2 x mu_kin and 2.3 x mu_stat)."""
+        neutral at ``model_level`` (its c) with nothing learned of how the crane's stand.
+
+        The crane's c is taken anywhere on either side of neutral, uniformly, within the
+        model's step at a friction 2 sigma above the learner's; while the sheaves stick
+        (``stuck``) that step is widened by ``start_state_stat_factor`` over the learned
+        friction scale (at least 1), for the static friction that is not learned. The
+        variance is about the model's c, plus the friction share of the level; 0 with the
+        model at neutral. While an operation runs the sheaves slip at the kinetic friction
+        and the widening does not apply. A set-down's payout and its unloading grade the
+        fall tensions opposite ways, so with another friction than the model's the crane's
+        sheaves may stand on the other side of neutral (measured: the crane's c 0.94 where
+        the model's was 1.025, at 2 x mu_kin and 2.3 x mu_stat)."""
         fs = c.friction.settings
         dev = model_level - 1.0
-        if abs(dev) < fs.min_model_level:
-            return 0.0
-        wide = (abs(dev) * math.exp(2.0 * fs.sensitivity * c.friction.log_sigma)
-                * (fs.start_state_stat_factor if stuck else 1.0))
+        if abs(dev) < 1e-9:
+            return 0.0          # the model at neutral (a free-hanging start)
+        # the static friction the crane may have, over the model's (which runs mu_stat at
+        # the config's ratio to the learned mu_kin)
+        stat = max(fs.start_state_stat_factor / c.friction.scale, 1.0) if stuck else 1.0
+        wide = abs(dev) * math.exp(2.0 * fs.sensitivity * c.friction.log_sigma) * stat
         return dev ** 2 + wide ** 2 / 3.0 + c.friction.level_sigma(model_level) ** 2
 
     def _provisional_rule(self, c: _Crane):

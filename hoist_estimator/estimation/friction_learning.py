@@ -124,11 +124,13 @@ class FrictionLearningSettings:
         after an operation depends on the static friction as much as on mu_kin); beyond it
         the load itself changed (a lift-off multiplies the level ten times) [-].
     start_state_stat_factor : float
-        At a start off neutral (a load resting on its support), how much further than the
-        model's step (at a friction 2 sigma above the learner's) the crane's stuck sheaves
-        may stand from neutral, on either side [-]: mu_stat is not learned, and the crane's
-        may be up to 2.5 x the model's (the range the studies draw), which lets its sheaves
-        hold a steeper grading of the fall tensions (``Estimator._off_neutral_var``).
+        At a start off neutral (a load resting on its support), the static friction the
+        crane's stuck sheaves may have, in units of the config's mu_stat [-]: the model's
+        step (at a friction 2 sigma above the learner's) is widened by this over the learned
+        friction scale (at least 1), on either side of neutral. mu_stat is not learned, the
+        model runs it at the config's ratio to the learned mu_kin, and the crane's may be up
+        to 2.5 x the config's (the range the studies draw), which lets its sheaves hold a
+        steeper grading of the fall tensions (``Estimator._off_neutral_var``).
     scale_bounds : (float, float)
         Friction scales a crane can have [-]: a level that needs k outside is not learned.
     mismatch_steps : float

@@ -180,6 +180,9 @@ def test_full_lift_bag_shows_the_phases(tmp_path, capsys):
     (["--tp", "nan"], "--tp must be a finite number"),
     (["--duration", "0"], "--duration must be"),
     (["--scenario", "full_lift", "--duration", "60"], ">= 120 s for full_lift"),
+    (["--barge-operations"], "barge operations are part of full_lift, not free_hanging"),
+    (["--scenario", "full_lift", "--duration", "150", "--barge-operations"],
+     "do not fit before the lift-off at 15 s"),
 ])
 def test_bad_input_exits_1_with_one_line_and_writes_nothing(tmp_path, capsys, args, fragment):
     out = tmp_path / "bag"
