@@ -136,10 +136,8 @@ class CoupledPlant:
         load's weight (a load on a barge or quay before its lift-off or after its set-down;
         the small support force by which the model follows a free-hanging load's estimate
         is not this)."""
-        if self._lift is None:
-            return False
-        w = self._lift.lift.geometry.load_mass_kg * self.cfg.gravity_m_per_s2
-        return self._support_target > 0.5 * w
+        return (self._lift is not None
+                and self._support_target > 0.5 * self.load_mass_kg * self.cfg.gravity_m_per_s2)
 
     def set_friction(self, crane: str, mu_kin: float, mu_stat: float) -> None:
         """The crane's sheaves run with these friction factors [-] from now on, also after a

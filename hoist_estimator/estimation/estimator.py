@@ -352,14 +352,14 @@ class Estimator:
 
         def rule(change: float, model_level: float, crane_level: float,
                  level_var: float = 0.0) -> tuple[bool, float, float]:
-            if getattr(self.plant, "resting", False):
+            resting = getattr(self.plant, "resting", False)
+            if resting:
                 d = learner.decide_supported(change, model_level, crane_level)
                 if d is not None:
                     # nothing learned: the crane's sheaves may stand anywhere within the
                     # model's new step, as at a start off neutral
                     if c.start_unknown:
-                        c.start_level_var = self._off_neutral_var(c, model_level, True)
-                        c.start_level_var_slip = self._off_neutral_var(c, model_level, False)
+                        self._sheaves_unknown(c, model_level)
                     return d.friction, d.level_factor, d.level_var
             # an operation judged (the load hanging, or lifted off): how the crane's sheaves
             # stand is known from it
@@ -367,15 +367,20 @@ class Estimator:
             c.start_unknown = False
             d = learner.decide(change, model_level, crane_level, c.model_scale,
                                level_var if learner.settings.learn_level else 0.0)
-            if not d.friction and getattr(self.plant, "resting", False):
+            if not d.friction and resting:
                 # a set-down: the load rests on its support again, and the crane's stuck
                 # sheaves stand where its unloading left them, as at a start on the barge
                 c.start_unknown = True
-                c.start_level_var = self._off_neutral_var(c, model_level, True)
-                c.start_level_var_slip = self._off_neutral_var(c, model_level, False)
+                self._sheaves_unknown(c, model_level)
             return d.friction, d.level_factor, d.level_var
 
         return rule
+
+    def _sheaves_unknown(self, c: _Crane, model_level: float) -> None:
+        """The crane's sheaves stand where the model only guesses them (its c at
+        ``model_level``): the sigma's terms while they stick and while they slip."""
+        c.start_level_var = self._off_neutral_var(c, model_level, True)
+        c.start_level_var_slip = self._off_neutral_var(c, model_level, False)
 
     @staticmethod
     def _off_neutral_var(c: _Crane, model_level: float, stuck: bool) -> float:
@@ -540,8 +545,7 @@ class Estimator:
                 n_pins = min(c.n_sensors, model.pin_wire_force_N.size)
                 if f_model > 0 and n_pins:
                     c0 = float(np.mean(model.pin_wire_force_N[:n_pins])) / f_model
-                    c.start_level_var = self._off_neutral_var(c, c0, True)
-                    c.start_level_var_slip = self._off_neutral_var(c, c0, False)
+                    self._sheaves_unknown(c, c0)
             if saved is not None:
                 # the crane's sheaves are where they were; the re-settled model's are neutral:
                 # the pin factors carry the crane's correction ratio over the model's new one

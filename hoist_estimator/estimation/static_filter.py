@@ -356,8 +356,7 @@ class CraneLoadFilter:
             # leave the factors tens of percent off); the pins' differences stay
             m = _mean_b(self.x)
             if m > 0.0:
-                self.x[1:] /= m
-                self.x[0] *= m
+                self._fold_into_level(m)
             # the level after a load change is the one the pins showed while the sheaves
             # slipped: as uncertain as the crane's friction state against the model's
             rel = max(self.s.load_change_sigma_rel ** 2,
@@ -368,6 +367,12 @@ class CraneLoadFilter:
         self._attributed = True
         self._f_pre = self._p_pre = self._op_end = None
 
+    def _fold_into_level(self, m: float) -> None:
+        """Move a common factor ``m`` [-] of the pin factors into f (each ``w_i = c_i b_i f``
+        kept)."""
+        self.x[1:] /= m
+        self.x[0] *= m
+
     def _common_change(self, t_s: float) -> None:
         """Once the pin factors' common change passes ``b_common_limit``, move all of it
         into f (a load change)."""
@@ -375,8 +380,7 @@ class CraneLoadFilter:
         tracking = t_s - self.load_moved_s < self.s.b_common_track_s
         if abs(m - 1.0) <= (self.s.b_common_track if tracking else self.s.b_common_limit):
             return
-        self.x[1:] /= m
-        self.x[0] *= m
+        self._fold_into_level(m)
         self.load_moved_s = t_s
 
     def update(self, t_s: float, sensor_id: int, c: float, z: float, r: float,

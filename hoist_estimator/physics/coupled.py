@@ -871,8 +871,7 @@ class CoupledLift:
         every = int(record_every)
         if every < 1:
             raise ValueError("record_every must be >= 1")
-        self._integrator._presc[:] = pr[0]
-        self._payout[:] = pay[0]
+        self._start_series(pr, pay)
         n_rec = (nt - 1) // every + 1
         n_c, n_s, n_f = self.n_cranes, self.n_sensors, self.lift.linear.n_free
         rec = dict(hook=np.zeros((n_rec, n_c)), hoist=np.zeros((n_rec, n_c, 2)),
@@ -898,10 +897,7 @@ class CoupledLift:
             k = k1
             if progress is not None:
                 progress(k / max(nt - 1, 1))
-        self._time += (nt - 1) * self.dt_s
-        self._payout[:] = pay[-1]
-        self._support_N = float(sup[-1])
-        self._integrator._presc[:] = pr[-1]
+        self._end_series(pr, pay, sup)
         t = np.arange(n_rec) * every * self.dt_s
         return CoupledRun(t, self.crane_names, self.lift.linear.free_names, rec["hook"],
                           rec["hoist"], rec["dl"], rec["wire"], rec["pin"], rec["stuck"],
@@ -923,8 +919,7 @@ class CoupledLift:
                                np.zeros((1, n_c, 2)), np.zeros((1, n_c, n_s)),
                                np.zeros((1, n_c, n_s)), np.zeros((1, n_c), np.int64),
                                np.zeros((1, n_f)), np.zeros(1), np.zeros((1, n_c)))
-        self._integrator._presc[:] = prescribed[0]
-        self._payout[:] = payout_m[0]
+        self._start_series(prescribed, payout_m)
         rv0, rv1 = self._kernels()
         # record_every = nt: no step's end is recorded
         bad = _coupled_run(0, nt - 1, self.dt_s, prescribed, payout_m, support_N, nt,
@@ -932,7 +927,17 @@ class CoupledLift:
                            self.spring_element, *self._no_record)
         if bad >= 0:
             self._fail(self._time + bad * self.dt_s)
-        self._time += (nt - 1) * self.dt_s
+        self._end_series(prescribed, payout_m, support_N)
+
+    def _start_series(self, prescribed: np.ndarray, payout_m: np.ndarray) -> None:
+        """The current inputs are a series' row 0 (:meth:`run`, :meth:`run_inputs`)."""
+        self._integrator._presc[:] = prescribed[0]
+        self._payout[:] = payout_m[0]
+
+    def _end_series(self, prescribed: np.ndarray, payout_m: np.ndarray,
+                    support_N: np.ndarray) -> None:
+        """The time and the current inputs at a series' last row, once it is integrated."""
+        self._time += (prescribed.shape[0] - 1) * self.dt_s
         self._payout[:] = payout_m[-1]
         self._support_N = float(support_N[-1])
         self._integrator._presc[:] = prescribed[-1]

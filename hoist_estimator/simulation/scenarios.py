@@ -184,13 +184,12 @@ class LiftScenario:
         if self.barge_operations:
             if self.name != "full_lift":
                 raise InputError(f"barge operations are part of full_lift, not {self.name}")
-            ops = barge_operations(self)
-            if ops[-1].t_end_s >= full_lift_phases(self.duration_s).transfer_start_s:
+            lift_off = full_lift_phases(self.duration_s).transfer_start_s
+            if barge_operations(self)[-1].t_end_s >= lift_off:
                 raise InputError(
                     f"full_lift: the barge operations ({abs(self.operation_payout_m):g} m at "
                     f"{self.operation_speed_m_s:g} m/s) do not fit before the lift-off at "
-                    f"{full_lift_phases(self.duration_s).transfer_start_s:g} s; use a longer "
-                    "duration or a shorter payout")
+                    f"{lift_off:g} s; use a longer duration or a shorter payout")
         if not self.record_rate_hz > 0:
             raise InputError(f"record rate must be > 0 Hz, got {self.record_rate_hz}")
 
