@@ -45,19 +45,20 @@ def barge_case(case: dict) -> dict:
     its pins' noise-free wire forces, 35-40 s windows after each operation)."""
     from hoist_estimator.io.config import load_config
     from hoist_estimator.simulation.scenarios import (LiftScenario, SeaState,
-                                                      barge_operations, simulate_lift)
+                                                      barge_operations, full_lift_phases,
+                                                      simulate_lift)
     cfg = load_config()
     sc = LiftScenario("full_lift", 1200.0, SeaState(case["hs_m"], 10.0), seed=case["seed"],
                       friction=_friction(cfg, case["k_kin"], case["k_ratio"]),
                       barge_operations=True)
     lower, hoist = barge_operations(sc)
+    lift_off = full_lift_phases(sc.duration_s).transfer_start_s
     rec, _ = simulate_lift(cfg, sc)
     out = dict(case)
     for tr in rec.truth:
         t, w = tr.t_s, tr.pin_wire_force_N.mean(axis=1)
         after_lower = w[(t > lower.t_end_s + 4.0) & (t < hoist.t_start_s)].mean()
-        end = sc.duration_s / 600.0 * 60.0          # the lift-off's start
-        after_hoist = w[(t > hoist.t_end_s + 4.0) & (t < end)].mean()
+        after_hoist = w[(t > hoist.t_end_s + 4.0) & (t < lift_off)].mean()
         out[tr.crane] = float(after_hoist / after_lower)
     return out
 
